@@ -1,0 +1,1 @@
+"""From-scratch agents: tabular (Q-learning, SARSA), REINFORCE, DQN and DDPG."""

@@ -1,0 +1,58 @@
+"""Adaptive cruise control (lecture 4.7): car model, safe distance, reference velocity, reward,
+termination. Pure functions: the exercises of notebook 05 and the ones the environment uses."""
+
+from __future__ import annotations
+
+import control
+
+__all__ = [
+    "car_transfer_function",
+    "safe_distance",
+    "reference_velocity",
+    "acc_reward",
+    "acc_is_done",
+]
+
+T_GAP = 1.4  # s, time gap
+D_DEFAULT = 10.0  # m, standstill spacing
+V_SET = 30.0  # m/s, driver-set speed
+ERROR_BONUS_THRESHOLD = 0.25  # (m/s)², M_t = 1 when e² ≤ this
+
+
+def car_transfer_function() -> control.TransferFunction:
+    """G(s) = 1 / (s·(0.5·s + 1)): acceleration command (m/s²) → position (m).
+
+    The lag 1/(0.5s + 1) models throttle and inertia, the extra 1/s integrates velocity.
+    """
+    return control.tf([1.0], [0.5, 1.0, 0.0])
+
+
+def safe_distance(v_ego: float, t_gap: float = T_GAP, d_default: float = D_DEFAULT) -> float:
+    """d_safe = t_gap·v_ego + d_default (m), a spacing that grows linearly with speed."""
+    return t_gap * v_ego + d_default
+
+
+def reference_velocity(d_rel: float, d_safe: float, v_lead: float, v_set: float) -> float:
+    """The velocity the ego car tracks (m/s).
+
+    Spacing control when the lead car is too close (d_rel < d_safe): min(v_lead, v_set).
+    Speed control otherwise: v_set.
+    """
+    if d_rel < d_safe:
+        return min(v_lead, v_set)
+    return v_set
+
+
+def acc_reward(e: float, u_prev: float) -> float:
+    """r_t = −(0.1·e_t² + u_{t−1}²) + M_t, with M_t = 1 when e_t² ≤ 0.25, else 0.
+
+    The lecture prints "e_t² ≥ 0.25"; the MATLAB model gives the bonus for a *small* error,
+    e_t² ≤ 0.25 (|e| ≤ 0.5 m/s). ``u_prev`` is the saturated acceleration just applied.
+    """
+    bonus = 1.0 if e**2 <= ERROR_BONUS_THRESHOLD else 0.0  # M_t
+    return -(0.1 * e**2 + u_prev**2) + bonus
+
+
+def acc_is_done(v_ego: float, d_rel: float) -> bool:
+    """The episode ends when the ego car goes backwards (v_ego < 0) or hits the lead (d_rel < 0)."""
+    return bool(v_ego < 0.0 or d_rel < 0.0)
