@@ -1,16 +1,30 @@
-"""Deep Q-network (lecture 4.4): targets (eq. 4.2) and loss (eq. 4.3)."""
+"""Deep Q-network (lecture 4.4): targets (eq. 4.2), loss (eq. 4.3) and the DQN agent.
+
+Read top to bottom: the two exercise functions, the config, the presets, the agent (critic
+Q(S, ·), target critic, experience buffer, ε-greedy acting, one learning step per env step).
+"""
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
 import torch
-from torch import Tensor
+from torch import Tensor, nn
 
-__all__ = ["dqn_targets", "dqn_loss"]
+from rlcourse.agents.base import BaseAgent, PolicyNetwork
+from rlcourse.agents.networks import q_network, seeded, soft_update
+from rlcourse.buffers import ReplayBuffer
+from rlcourse.exploration import decay_epsilon, epsilon_greedy
+
+__all__ = ["dqn_targets", "dqn_loss", "DQNConfig", "DQN_PRESETS", "DQNAgent"]
 
 
-def dqn_targets(
-    rewards: Tensor, next_q_target: Tensor, terminated: Tensor, gamma: float
-) -> Tensor:
+def dqn_targets(rewards: Tensor, next_q_target: Tensor, terminated: Tensor, gamma: float) -> Tensor:
     """Eq. 4.2: y = R + γ·max_a' Q_t(S', a'), or y = R when S' is terminal.
 
     Parameters
@@ -40,3 +54,209 @@ def dqn_loss(q_values: Tensor, actions: Tensor, targets: Tensor) -> Tensor:
     """
     q_taken = q_values.gather(1, actions.long().unsqueeze(1)).squeeze(1)  # Q(S_i, A_i), (B,)
     return ((targets - q_taken) ** 2).mean()  # eq. 4.3
+
+
+@dataclasses.dataclass
+class DQNConfig:
+    """Hyperparameters of ``DQNAgent``. Defaults: MATLAB's rlDQNAgentOptions / the pendulum
+    example's critic; see ``DQN_PRESETS`` for tuned settings."""
+
+    hidden_sizes: tuple[int, ...] = (24, 48)
+    """Widths of the critic's hidden ReLU layers (MATLAB's pendulum critic: 24, 48)."""
+    learning_rate: float = 1e-3
+    """Adam step size of the critic (LearnRate); 1e-4 to 1e-2."""
+    gamma: float = 0.99
+    """Discount factor γ of eq. 4.2 (DiscountFactor)."""
+    batch_size: int = 64
+    """Mini-batch size M of eq. 4.3 (MiniBatchSize)."""
+    buffer_size: int = 10_000
+    """Capacity of the circular experience buffer (ExperienceBufferLength)."""
+    learning_starts: int = 64
+    """Transitions stored before the first learning step (MATLAB: one mini-batch)."""
+    train_frequency: int = 1
+    """Environment steps between learning steps (MATLAB: 1)."""
+    tau: float = 1e-3
+    """Smoothing factor τ of the soft target update, eq. 4.4 (TargetSmoothFactor); 1 copies."""
+    target_update_frequency: int = 1
+    """Learning steps between target updates (TargetUpdateFrequency)."""
+    epsilon: float = 1.0
+    """Initial probability ε of a random action, eq. 4.1."""
+    epsilon_decay: float = 0.005
+    """Decay rate r of eq. 4.5, applied once per learning step (EpsilonDecay)."""
+    epsilon_min: float = 0.01
+    """Floor of ε (EpsilonMin)."""
+    max_grad_norm: float | None = 1.0
+    """Clip the critic's gradient to this L2 norm (GradientThreshold); None: no clipping."""
+    weight_decay: float = 0.0
+    """L2 regularisation of the critic's weights (L2RegularizationFactor)."""
+
+
+DQN_PRESETS: dict[str, DQNConfig] = {
+    # CartPole-v1: a wider critic and a faster target; reaches 500 in about 20k steps.
+    "cartpole": DQNConfig(
+        hidden_sizes=(64, 64),
+        learning_rate=1e-3,
+        batch_size=64,
+        buffer_size=50_000,
+        learning_starts=1_000,
+        tau=0.005,
+        epsilon_decay=0.001,
+        epsilon_min=0.02,
+        max_grad_norm=10.0,
+    ),
+    # Discrete swing-up, tuned for wall time: see benchmarks/train_dqn.py.
+    "pendulum": DQNConfig(
+        hidden_sizes=(64, 64),
+        learning_rate=1e-3,
+        batch_size=64,
+        buffer_size=50_000,
+        learning_starts=1_000,
+        tau=0.01,
+        epsilon_decay=0.001,
+        epsilon_min=0.01,
+        max_grad_norm=10.0,
+    ),
+    # MATLAB's DQN pendulum example (rlQValueRepresentation era, matlab-reference.md §2).
+    "pendulum-matlab": DQNConfig(
+        hidden_sizes=(24, 48),
+        learning_rate=1e-3,
+        gamma=0.9,
+        batch_size=64,
+        buffer_size=3_000,
+        learning_starts=64,
+        tau=1e-3,
+        epsilon=1.0,
+        epsilon_decay=0.005,
+        epsilon_min=0.01,
+        max_grad_norm=1.0,
+    ),
+}
+
+
+class DQNAgent(BaseAgent):
+    """DQN (lecture 4.4.2): ε-greedy acting, a circular buffer, one critic update per step.
+
+    Every piece of the update can be replaced by a student's function with the same
+    signature: ``td_target_fn`` (``dqn_targets``, eq. 4.2), ``loss_fn`` (``dqn_loss``, 4.3),
+    ``soft_update_fn`` (``soft_update``, 4.4), ``decay_epsilon_fn`` (``decay_epsilon``, 4.5),
+    ``policy_fn`` (``epsilon_greedy``, 4.1).
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.Space,
+        action_space: gym.Space,
+        config: DQNConfig | None = None,
+        *,
+        seed: int = 0,
+        td_target_fn: Callable[[Tensor, Tensor, Tensor, float], Tensor] = dqn_targets,
+        loss_fn: Callable[[Tensor, Tensor, Tensor], Tensor] = dqn_loss,
+        soft_update_fn: Callable[[nn.Module, nn.Module, float], None] = soft_update,
+        decay_epsilon_fn: Callable[[float, float, float], float] = decay_epsilon,
+        policy_fn: Callable[[np.ndarray, float, np.random.Generator], int] = epsilon_greedy,
+    ) -> None:
+        if not isinstance(action_space, gym.spaces.Discrete):
+            raise TypeError(f"DQNAgent needs a Discrete action space, got {action_space}")
+        if not isinstance(observation_space, gym.spaces.Box) or len(observation_space.shape) != 1:
+            raise TypeError(f"DQNAgent needs a 1-D Box observation space, got {observation_space}")
+        super().__init__(observation_space, action_space, seed=seed)
+        self.config = c = config if config is not None else DQNConfig()
+        self.td_target_fn, self.loss_fn = td_target_fn, loss_fn
+        self.soft_update_fn, self.decay_epsilon_fn = soft_update_fn, decay_epsilon_fn
+        self.policy_fn = policy_fn
+        n_obs, n_actions = observation_space.shape[0], int(action_space.n)
+        with seeded(seed):
+            self.q_network = q_network(n_obs, n_actions, c.hidden_sizes)  # Q(S, ·; φ)
+        self.target_network = copy.deepcopy(self.q_network)  # Q_t(S, ·; φ_t), φ_t = φ at start
+        self.target_network.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(
+            self.q_network.parameters(), lr=c.learning_rate, weight_decay=c.weight_decay
+        )
+        self.buffer = ReplayBuffer(c.buffer_size, (n_obs,), (), np.int64)
+        self.epsilon = c.epsilon
+        self.env_steps = 0
+        self.learn_steps = 0
+
+    def _q_values(self, obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            x = torch.as_tensor(np.asarray(obs, dtype=np.float32)).unsqueeze(0)
+            return self.q_network(x)[0].numpy()
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> int:
+        """Eq. 4.1 when ``explore``: random with probability ε, else argmax_A Q(S, A)."""
+        q_values = self._q_values(obs)
+        a = self.policy_fn(q_values, self.epsilon, self.rng) if explore else np.argmax(q_values)
+        return int(a) + int(self.action_space.start)
+
+    def q0(self, obs: np.ndarray) -> float:
+        """max_A Q(S, A): the critic's estimate of the return from ``obs``."""
+        return float(np.max(self._q_values(obs)))
+
+    def observe(
+        self,
+        obs: np.ndarray,
+        action: Any,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+        truncated: bool,
+    ) -> dict[str, float]:
+        """Store (S, A, R, S') and learn once the buffer holds enough transitions.
+
+        Only ``terminated`` is stored: a time-limit truncation still bootstraps from S'.
+        """
+        self.buffer.add(
+            obs, int(action) - int(self.action_space.start), reward, next_obs, terminated
+        )
+        self.env_steps += 1
+        c = self.config
+        ready = len(self.buffer) >= max(c.learning_starts, c.batch_size)
+        if ready and self.env_steps % c.train_frequency == 0:
+            return self.learn()
+        return {}
+
+    def learn(self) -> dict[str, float]:
+        """One learning step: steps 4-8 of the DQN algorithm (lecture 4.4.2)."""
+        c = self.config
+        batch = self.buffer.sample(c.batch_size, self.rng)  # M experiences, uniformly
+        with torch.no_grad():
+            next_q_target = self.target_network(batch.next_obs)  # Q_t(S', ·), (M, n_actions)
+            td_target = self.td_target_fn(batch.rewards, next_q_target, batch.terminated, c.gamma)
+        q_values = self.q_network(batch.obs)  # Q(S, ·), (M, n_actions)
+        loss = self.loss_fn(q_values, batch.actions, td_target.detach())  # eq. 4.3
+        self.optimizer.zero_grad()
+        loss.backward()
+        if c.max_grad_norm is not None:
+            nn.utils.clip_grad_norm_(self.q_network.parameters(), c.max_grad_norm)
+        self.optimizer.step()
+        self.learn_steps += 1
+        if self.learn_steps % c.target_update_frequency == 0:
+            self.soft_update_fn(self.target_network, self.q_network, c.tau)  # eq. 4.4
+        self.epsilon = float(self.decay_epsilon_fn(self.epsilon, c.epsilon_decay, c.epsilon_min))
+        return {"loss": float(loss.item()), "epsilon": self.epsilon}  # eq. 4.5 above
+
+    def policy_network(self) -> PolicyNetwork:
+        """The greedy policy for ``rlcourse.deploy``: argmax of the critic's outputs."""
+        return PolicyNetwork(network=copy.deepcopy(self.q_network), kind="greedy")
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "q_network": self.q_network.state_dict(),
+            "target_network": self.target_network.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "epsilon": self.epsilon,
+            "env_steps": self.env_steps,
+            "learn_steps": self.learn_steps,
+            "buffer": self.buffer.state_dict(),
+            **self._rng_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.q_network.load_state_dict(state["q_network"])
+        self.target_network.load_state_dict(state["target_network"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.epsilon = float(state["epsilon"])
+        self.env_steps, self.learn_steps = int(state["env_steps"]), int(state["learn_steps"])
+        if "buffer" in state:
+            self.buffer.load_state_dict(state["buffer"])
+        self._load_rng_state(state)

@@ -20,9 +20,12 @@ ERROR_BONUS_THRESHOLD = 0.25  # (m/s)², M_t = 1 when e² ≤ this
 
 
 def car_transfer_function() -> control.TransferFunction:
-    """G(s) = 1 / (s·(0.5·s + 1)): acceleration command (m/s²) → position (m).
+    """G(s) = 1 / (s·(0.5·s + 1)): acceleration command (m/s²) → velocity (m/s).
 
-    The lag 1/(0.5s + 1) models throttle and inertia, the extra 1/s integrates velocity.
+    The 1/s integrates the commanded acceleration; the lag 1/(0.5s + 1) models throttle and
+    inertia. Position is one more integrator, 1/s, after this. (The exercise catalog says
+    "to position"; MATLAB's ``rlACCMdl`` wires a → 1/s → 1/(0.5s + 1) → velocity → 1/s →
+    position, and the environment follows the model.)
     """
     return control.tf([1.0], [0.5, 1.0, 0.0])
 

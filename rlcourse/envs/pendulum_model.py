@@ -41,7 +41,8 @@ def pendulum_reward(theta: float, theta_dot: float, u_prev: float) -> float:
 
     ``u_prev`` is the (saturated) torque held during the step that just ended.
     """
-    theta = angle_wrap(theta)  # without wrapping, 2π (upright again) would look like the worst angle
+    # without wrapping, 2π (upright again) would look like the worst angle
+    theta = angle_wrap(theta)
     return -(theta**2 + 0.1 * theta_dot**2 + 0.001 * u_prev**2)
 
 

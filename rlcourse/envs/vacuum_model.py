@@ -7,9 +7,7 @@ import numpy as np
 __all__ = ["vacuum_policy"]
 
 
-def vacuum_policy(
-    rng: np.random.Generator, p_forward: float, max_turn: float
-) -> tuple[str, float]:
+def vacuum_policy(rng: np.random.Generator, p_forward: float, max_turn: float) -> tuple[str, float]:
     """Move forward with probability p, else rotate by an angle drawn uniformly in [−r, r].
 
     Returns ``("forward", 0.0)`` or ``("rotate", angle)``, angle in radians.

@@ -1,0 +1,209 @@
+"""The best swing-up return, by optimising the whole 400-step action sequence.
+
+The plant is deterministic from the hanging start, so the best action sequence bounds the
+return of every policy. The sequence is optimised with L-BFGS-B (box bounds |u| ≤ 2) on the
+exact discrete plant of ``PendulumSwingUpEnv`` (θ̈ = 9.81·sin θ + u, the torque held for
+0.05 s, 4 classic RK4 substeps: the env's own integrator, operation for operation) with
+gradients from a hand-written adjoint (backpropagation through the RK4 steps).
+
+Why a feedback term: upright is unstable (eigenvalue √9.81 ≈ 3.1 /s), so a pure open-loop
+sequence that balances for 14 s amplifies any rounding difference by e^(3.1·14) ≈ 10^19.
+The optimised quantity is therefore
+
+    u_t = clip(v_t − g(θ_t)·K·[θ_t, θ̇_t], −2, 2),   g(θ) = σ((0.5 − |θ|)/0.05),
+
+an open-loop sequence v plus the LQR feedback near upright. Along the optimised trajectory
+this *is* one action sequence (the plant is deterministic); the feedback only keeps the
+optimisation well conditioned and lets the real env reproduce the trajectory. The result is
+re-simulated with ``rlcourse/PendulumSwingUp-v0`` and that return is reported.
+
+Initial guesses: the energy-shaping + LQR controller with several energy gains, each also
+perturbed. Run: ``python -m benchmarks.optimum_pendulum``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+from scipy.optimize import minimize
+
+import rlcourse  # noqa: F401  (registers the environments)
+from rlcourse.baselines import EnergyLQRController, pendulum_lqr_gain
+from rlcourse.training import simulate
+
+G = 9.81  # θ̈ = G·sin θ + u (eq. 4.11 with m = l = 1, c = I = 0)
+DT, SUBSTEPS, HORIZON = 0.05, 4, 400
+U_MAX = 2.0
+GATE_ANGLE, GATE_WIDTH = 0.5, 0.05  # where the LQR feedback fades in (rad)
+K = pendulum_lqr_gain()  # ≈ [42.9, 13.6]
+
+
+def _wrap(theta: float) -> float:
+    return (theta + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _gate(theta_w: float) -> tuple[float, float]:
+    """g(θ) = σ((0.5 − |θ|)/0.05) and dg/dθ (θ already wrapped)."""
+    z = (GATE_ANGLE - abs(theta_w)) / GATE_WIDTH
+    g = 1.0 / (1.0 + math.exp(-z)) if z > -50 else 0.0
+    return g, -g * (1.0 - g) / GATE_WIDTH * math.copysign(1.0, theta_w)
+
+
+def _control(v: float, theta: float, omega: float) -> tuple[float, float, float, float]:
+    """u = clip(v − g(θ)·K·x) and its partial derivatives ∂u/∂v, ∂u/∂θ, ∂u/∂θ̇."""
+    theta_w = _wrap(theta)
+    g, dg = _gate(theta_w)
+    feedback = -(K[0] * theta_w + K[1] * omega)  # LQR: −K·x
+    u = v + g * feedback
+    if abs(u) >= U_MAX:
+        return math.copysign(U_MAX, u), 0.0, 0.0, 0.0  # saturated: no gradient through u
+    return u, 1.0, dg * feedback - g * K[0], -g * K[1]
+
+
+def _step(theta: float, omega: float, u: float) -> tuple[float, float, np.ndarray]:
+    """One env step (4 RK4 substeps, torque held) and its Jacobian ∂(θ', θ̇')/∂(θ, θ̇, u)."""
+    h = DT / SUBSTEPS
+    # tangents: columns are the derivatives with respect to (θ0, θ̇0, u)
+    dth = np.array([1.0, 0.0, 0.0])
+    dw = np.array([0.0, 1.0, 0.0])
+    du = np.array([0.0, 0.0, 1.0])
+    for _ in range(SUBSTEPS):
+        # the env's RK4 stages, k_i = (θ̇_i, θ̈_i), θ̈ = G·sin θ + u
+        a1 = G * math.sin(theta) + u
+        da1 = G * math.cos(theta) * dth + du
+        w2 = omega + 0.5 * h * a1
+        dw2 = dw + 0.5 * h * da1
+        th2 = theta + 0.5 * h * omega
+        a2 = G * math.sin(th2) + u
+        da2 = G * math.cos(th2) * (dth + 0.5 * h * dw) + du
+        w3 = omega + 0.5 * h * a2
+        dw3 = dw + 0.5 * h * da2
+        th3 = theta + 0.5 * h * w2
+        a3 = G * math.sin(th3) + u
+        da3 = G * math.cos(th3) * (dth + 0.5 * h * dw2) + du
+        w4 = omega + h * a3
+        dw4 = dw + h * da3
+        th4 = theta + h * w3
+        a4 = G * math.sin(th4) + u
+        da4 = G * math.cos(th4) * (dth + h * dw3) + du
+        theta += h / 6.0 * (omega + 2.0 * w2 + 2.0 * w3 + w4)
+        dth = dth + h / 6.0 * (dw + 2.0 * dw2 + 2.0 * dw3 + dw4)
+        omega += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        dw = dw + h / 6.0 * (da1 + 2.0 * da2 + 2.0 * da3 + da4)
+    return theta, omega, np.stack([dth, dw])
+
+
+def episode_return(v: np.ndarray, with_gradient: bool = True) -> tuple[float, np.ndarray]:
+    """Return of the sequence ``v`` (shape (400,)) from hanging, and d(return)/dv."""
+    theta, omega = math.pi, 0.0
+    total = 0.0
+    saved = []
+    for t in range(len(v)):
+        u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega)
+        theta, omega, jac = _step(theta, omega, u)
+        theta_w = _wrap(theta)
+        total -= theta_w**2 + 0.1 * omega**2 + 0.001 * u**2  # eq. 4.12 on the new state
+        if with_gradient:
+            saved.append((u, du_dv, du_dth, du_dw, theta_w, omega, jac))
+    grad = np.zeros(len(v))
+    if not with_gradient:
+        return total, grad
+    mu = np.zeros(2)  # d(rewards from step t on)/d(state at step t+1 start)
+    for t in range(len(v) - 1, -1, -1):
+        u, du_dv, du_dth, du_dw, theta_w, omega, jac = saved[t]
+        c = mu + np.array([-2.0 * theta_w, -0.2 * omega])  # ∂r_t/∂s_{t+1} + future
+        gamma = float(c @ jac[:, 2]) - 0.002 * u  # total derivative with respect to u_t
+        grad[t] = gamma * du_dv
+        mu = c @ jac[:, :2] + gamma * np.array([du_dth, du_dw])
+    return total, grad
+
+
+class GatedSequencePolicy:
+    """The optimised sequence as a policy: u_t = clip(v_t − g(θ)·K·x), t counted by ``act``."""
+
+    def __init__(self, v: np.ndarray) -> None:
+        self.v = np.asarray(v, dtype=np.float64)
+        self.t = 0
+
+    def reset(self) -> None:
+        self.t = 0
+
+    def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
+        theta = math.atan2(float(obs[0]), float(obs[1]))
+        u, *_ = _control(float(self.v[min(self.t, len(self.v) - 1)]), theta, float(obs[2]))
+        self.t += 1
+        return np.array([u], dtype=np.float32)
+
+
+def controller_guess(energy_gain: float) -> np.ndarray:
+    """v that reproduces the energy + LQR controller's trajectory (feedback removed)."""
+    env = gym.make("rlcourse/PendulumSwingUp-v0")
+    controller = EnergyLQRController(energy_gain=energy_gain)
+    obs, _ = env.reset(seed=0)
+    v = np.zeros(HORIZON)
+    for t in range(HORIZON):
+        u = float(controller.act(obs)[0])
+        theta = math.atan2(float(obs[0]), float(obs[1]))
+        g, _ = _gate(_wrap(theta))
+        v[t] = np.clip(u + g * (K[0] * _wrap(theta) + K[1] * float(obs[2])), -U_MAX, U_MAX)
+        obs, *_ = env.step(np.array([u], dtype=np.float32))
+    return v
+
+
+@dataclass
+class PendulumOptimum:
+    return_model: float
+    return_env: float
+    actions: list[float]
+    upright_time: float
+    max_speed: float
+    seconds: float
+    starts: list[dict]
+
+
+def optimise(
+    gains: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0), perturbations: int = 1, maxiter: int = 400
+) -> PendulumOptimum:
+    """Optimise from each start; re-simulate the best with the real env."""
+    rng = np.random.default_rng(0)
+    start_time = time.perf_counter()
+    best_v, best_value, starts = None, -math.inf, []
+    for gain in gains:
+        base = controller_guess(gain)
+        for k in range(perturbations + 1):
+            v0 = base if k == 0 else np.clip(base + 0.3 * rng.standard_normal(HORIZON), -2, 2)
+            initial = episode_return(v0, with_gradient=False)[0]
+            result = minimize(
+                lambda v: tuple(-x for x in episode_return(v)),
+                v0,
+                jac=True,
+                method="L-BFGS-B",
+                bounds=[(-U_MAX, U_MAX)] * HORIZON,
+                options={"maxiter": maxiter, "maxfun": 2 * maxiter},
+            )
+            value = -float(result.fun)
+            starts.append({"energy_gain": gain, "perturbed": k > 0, "initial": initial,
+                           "optimised": value, "iterations": int(result.nit)})
+            print(f"  start gain {gain} perturbed {k > 0}: {initial:.1f} -> {value:.2f} "
+                  f"({result.nit} iterations)", flush=True)
+            if value > best_value:
+                best_v, best_value = result.x, value
+    env = gym.make("rlcourse/PendulumSwingUp-v0")
+    trajectory = simulate(GatedSequencePolicy(best_v), env, seed=0)
+    thetas = np.array([info["theta"] for info in trajectory.infos])
+    speeds = np.array([info["theta_dot"] for info in trajectory.infos])
+    away = np.nonzero(np.abs(thetas) >= 0.1)[0]
+    upright = DT * (away[-1] + 1) if len(away) else 0.0
+    return PendulumOptimum(
+        return_model=best_value,
+        return_env=trajectory.total_reward,
+        actions=[float(a) for a in np.ravel(trajectory.actions)],
+        upright_time=float(upright),
+        max_speed=float(np.max(np.abs(speeds))),
+        seconds=time.perf_counter() - start_time,
+        starts=starts,
+    )

@@ -1,0 +1,493 @@
+"""Feedback helpers shared by the checks: formatting, value comparison, shape reporting.
+
+A check builds a :class:`Check` for the student's function, calls it through the sandbox,
+and compares the plain results with the reference. On a mismatch it names the mistake: it
+computes what the known wrong variants would return (:class:`Variant`) and reports the first
+one that matches what the student returned. Every failure is an ``AssertionError`` whose first
+line is ``Exercise N.M name: <symptom>``, followed by the input, expected and got values and a
+hint tied to the lecture equation.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import zlib
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, NoReturn
+
+import numpy as np
+
+from rlcourse.checks import sandbox
+from rlcourse.checks.sandbox import (
+    CallResult,
+    GeneratorValue,
+    ModuleValue,
+    OpaqueValue,
+    StateSpaceValue,
+    TensorValue,
+    TransferFunctionValue,
+)
+
+__all__ = [
+    "Check",
+    "Variant",
+    "CheckFailure",
+    "case_rng",
+    "grading_seed",
+    "fmt",
+    "to_plain",
+    "same",
+    "as_number",
+    "match_variant",
+]
+
+RTOL = 1e-5
+ATOL = 1e-6
+
+
+class CheckFailure(AssertionError):
+    """The student's function does not pass: ``str(exc)`` is the whole message."""
+
+    def __init__(self, message: str, symptom: str) -> None:
+        super().__init__(message)
+        self.symptom = symptom
+
+
+# --------------------------------------------------------------------------- case randomness
+
+
+def grading_seed() -> int | None:
+    """The grading seed from env ``RLCOURSE_GRADING_SEED`` (None when unset or not an int)."""
+    text = os.environ.get("RLCOURSE_GRADING_SEED", "").strip()
+    if not text:
+        return None
+    try:
+        return int(text) & 0xFFFFFFFFFFFF
+    except ValueError:
+        return zlib.crc32(text.encode())
+
+
+def case_rng(name: str) -> np.random.Generator:
+    """The generator a check draws its cases from: fixed per exercise, or from the grading seed
+    when ``RLCOURSE_GRADING_SEED`` is set (so values shown in notebook feedback differ)."""
+    seed = grading_seed()
+    stream = zlib.crc32(name.encode())
+    return np.random.default_rng([stream, 20240 if seed is None else 1 + seed])
+
+
+# --------------------------------------------------------------------------- plain values
+
+
+def to_plain(obj: Any) -> Any:
+    """Our own (trusted) object converted exactly as the sandbox converts the student's."""
+    return sandbox._decode(sandbox._encode(obj))
+
+
+def _arrays_equal(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+
+
+def same(a: Any, b: Any) -> bool:
+    """Exact equality of two plain values (arrays compared element-wise, NaN equal to NaN)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, np.ndarray):
+        return _arrays_equal(a, b)
+    if isinstance(a, TensorValue):
+        return a.dtype == b.dtype and _arrays_equal(a.array, b.array)
+    if isinstance(a, ModuleValue):
+        return (
+            a.params.keys() == b.params.keys()
+            and all(_arrays_equal(a.params[k], b.params[k]) for k in a.params)
+            and a.buffers.keys() == b.buffers.keys()
+            and all(_arrays_equal(a.buffers[k], b.buffers[k]) for k in a.buffers)
+        )
+    if isinstance(a, GeneratorValue):
+        return same(a.state, b.state)
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    if isinstance(a, list | tuple):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) and math.isnan(a):
+        return math.isnan(b)
+    return bool(a == b)
+
+
+def as_number(value: Any) -> tuple[float | None, str | None]:
+    """Convert a plain result to a float: Python/numpy scalars, 0-d or 1-element arrays and
+    tensors. Returns ``(number, None)`` or ``(None, what is wrong)``."""
+    if value is None:
+        return None, "returned None (is a `return` statement missing?)"
+    if isinstance(value, bool | np.bool_):
+        return None, f"returned a bool ({value}), expected a number"
+    if isinstance(value, int | float | np.integer | np.floating):
+        return float(value), None
+    if isinstance(value, TensorValue | np.ndarray):
+        arr = value.array if isinstance(value, TensorValue) else value
+        kind = "tensor" if isinstance(value, TensorValue) else "array"
+        if arr.size != 1:
+            return None, f"returned a {kind} of shape {tuple(arr.shape)}, expected a single number"
+        if arr.dtype.kind not in "iuf":
+            return None, f"returned a {kind} of dtype {arr.dtype}, expected a number"
+        return float(arr.reshape(-1)[0]), None
+    return None, f"returned {describe_type(value)}, expected a number"
+
+
+def describe_type(value: Any) -> str:
+    """A short phrase naming the type of a plain result: "a str", "a tuple of 2 items"."""
+    if value is None:
+        return "None"
+    if isinstance(value, OpaqueValue):
+        return f"an object of type {value.type}"
+    if isinstance(value, TensorValue):
+        return f"a tensor of shape {value.shape} ({value.dtype})"
+    if isinstance(value, np.ndarray):
+        return f"a numpy array of shape {value.shape} ({value.dtype})"
+    if isinstance(value, tuple | list):
+        return f"a {type(value).__name__} of {len(value)} items"
+    if isinstance(value, ModuleValue):
+        return f"a module ({value.type})"
+    if isinstance(value, GeneratorValue):
+        return "a random generator"
+    if isinstance(value, TransferFunctionValue):
+        return "a TransferFunction"
+    if isinstance(value, StateSpaceValue):
+        return "a StateSpace"
+    return f"a {type(value).__name__} ({fmt(value)})"
+
+
+# --------------------------------------------------------------------------- formatting
+
+
+def _fmt_float(x: float) -> str:
+    if math.isnan(x) or math.isinf(x):
+        return str(x)
+    text = f"{x:.6g}"
+    return text if ("." in text or "e" in text or "n" in text) else text + ".0"
+
+
+def _fmt_array(arr: np.ndarray) -> str:
+    if arr.dtype.kind == "f":
+        return np.array2string(
+            arr, precision=6, floatmode="maxprec", separator=", ", threshold=60, max_line_width=88
+        )
+    return np.array2string(arr, separator=", ", threshold=60, max_line_width=88)
+
+
+def fmt(value: Any) -> str:
+    """Format a plain value (or one of our own objects) for a feedback message, rounded."""
+    if isinstance(value, float | np.floating):
+        return _fmt_float(float(value))
+    if isinstance(value, bool | int | np.integer | np.bool_ | str) or value is None:
+        return repr(value.item() if isinstance(value, np.generic) else value)
+    if isinstance(value, np.ndarray):
+        return f"array({_fmt_array(value)}) {value.dtype} shape {value.shape}"
+    if isinstance(value, TensorValue):
+        flags = ", requires_grad" if value.requires_grad else ""
+        dtype = value.dtype.replace("torch.", "")
+        return f"tensor({_fmt_array(value.array)}) {dtype} shape {value.shape}{flags}"
+    if isinstance(value, ModuleValue):
+        shapes = ", ".join(f"{k} {tuple(v.shape)}" for k, v in value.params.items())
+        return f"{value.type.rsplit('.', 1)[-1]}({shapes})"
+    if isinstance(value, GeneratorValue):
+        return "np.random.Generator"
+    if isinstance(value, TransferFunctionValue):
+        if len(value.num) == 1 and len(value.num[0]) == 1:
+            num, den = value.num[0][0], value.den[0][0]
+            return f"TransferFunction(num={_fmt_array(num)}, den={_fmt_array(den)}, dt={value.dt})"
+        return f"TransferFunction({len(value.num)}×{len(value.num[0])} MIMO)"
+    if isinstance(value, StateSpaceValue):
+        return f"StateSpace(A {value.A.shape}, dt={value.dt})"
+    if isinstance(value, OpaqueValue):
+        return f"{value.repr} ({value.type})"
+    if isinstance(value, tuple | list):
+        inner = ", ".join(fmt(v) for v in value[:8])
+        more = ", …" if len(value) > 8 else ""
+        return f"({inner}{more})" if isinstance(value, tuple) else f"[{inner}{more}]"
+    if isinstance(value, dict):
+        inner = ", ".join(f"{fmt(k)}: {fmt(v)}" for k, v in list(value.items())[:8])
+        return "{" + inner + "}"
+    return fmt(to_plain(value))
+
+
+def _block(label: str, text: str) -> list[str]:
+    lines = text.splitlines() or [""]
+    pad = " " * 12
+    out = [f"  {label:<10}{lines[0]}"]
+    out += [pad + line for line in lines[1:]]
+    return out
+
+
+# --------------------------------------------------------------------------- variants
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A known wrong implementation: what it returns on a case, the symptom and a hint."""
+
+    symptom: str
+    value: Any
+    hint: str = ""
+
+
+def _close(a: Any, b: Any, rtol: float = RTOL, atol: float = ATOL) -> bool:
+    try:
+        x = np.asarray(a, dtype=float)
+        y = np.asarray(b, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return x.shape == y.shape and bool(np.allclose(x, y, rtol=rtol, atol=atol, equal_nan=False))
+
+
+def match_variant(
+    got: Any, expected: Any, variants: Iterable[Variant], rtol: float = RTOL, atol: float = ATOL
+) -> Variant | None:
+    """The first variant whose value matches ``got`` (and differs from ``expected``)."""
+    for v in variants:
+        if v.value is None:
+            continue
+        if _close(got, v.value, rtol, atol) and not _close(expected, v.value, rtol, atol):
+            return v
+    return None
+
+
+# --------------------------------------------------------------------------- the check context
+
+
+class Check:
+    """One run of one check: calls the student's function and raises readable failures."""
+
+    def __init__(self, name: str, fn: Any) -> None:
+        from rlcourse.checks.registry import EXERCISES
+
+        info = EXERCISES.get(name)
+        self.name = name
+        self.label = f"Exercise {info.number} {name}" if info else name
+        self.fn = fn
+        self.rng = case_rng(name)
+        self.n_cases = 0
+        if fn is None or not (callable(fn) or hasattr(type(fn), "__rlcourse_remote_call__")):
+            self.fail(
+                f"expected your function, got {describe_type(to_plain(fn))}",
+                hint=f"pass the function itself: check_{name}({name}), without calling it.",
+            )
+
+    # ----------------------------------------------------------------- failing and passing
+
+    def fail(
+        self,
+        symptom: str,
+        *,
+        inputs: Mapping[str, Any] | None = None,
+        expected: Any = None,
+        got: Any = None,
+        hint: str = "",
+        note: str = "",
+        show_expected: bool = True,
+        show_got: bool = True,
+    ) -> NoReturn:
+        """Raise the AssertionError: symptom, input, expected, got, hint (each optional)."""
+        lines = [f"{self.label}: {symptom}"]
+        if inputs:
+            width = max(len(k) for k in inputs)
+            text = "\n".join(f"{k:<{width}} = {_fmt_input(v)}" for k, v in inputs.items())
+            lines += _block("input", text)
+        if show_expected and expected is not None:
+            lines += _block("expected", expected if isinstance(expected, str) else fmt(expected))
+        if show_got and got is not None:
+            lines += _block("got", got if isinstance(got, str) else fmt(got))
+        if note:
+            lines += _block("note", note)
+        if hint:
+            lines += _block("hint", hint)
+        raise CheckFailure("\n".join(lines), symptom)
+
+    def passed(self, detail: str | None = None) -> None:
+        """Print the one success line."""
+        detail = detail or f"all {self.n_cases} cases pass"
+        print(f"✓ {self.label}: {detail}")
+
+    # ----------------------------------------------------------------- calling
+
+    def call(
+        self, args: tuple, kwargs: Mapping[str, Any] | None = None, *, inputs: Mapping | None = None,
+        **options: Any,
+    ) -> CallResult:
+        """Call the student's function once; fail on exception or timeout."""
+        res = sandbox.call_many(self.fn, [(args, dict(kwargs or {}), options)])[0]
+        self.n_cases += 1
+        self.require_ok(res, inputs)
+        return res
+
+    def call_many(
+        self,
+        calls: Sequence[tuple[tuple, dict] | tuple[tuple, dict, dict]],
+        inputs_for: Callable[[int], Mapping[str, Any]] | None = None,
+    ) -> list[CallResult]:
+        """Call the student's function on a batch; fail on the first exception or timeout."""
+        results = sandbox.call_many(self.fn, calls)
+        for i, res in enumerate(results):
+            self.require_ok(res, inputs_for(i) if inputs_for else None)
+        return results
+
+    def require_ok(self, res: CallResult, inputs: Mapping | None) -> None:
+        """Fail with the student's exception or a timeout message when the call did not return."""
+        if res.timed_out:
+            limit = sandbox.default_timeout()
+            self.fail(
+                f"did not return within {limit:g} s (an endless loop?) — the call was stopped",
+                inputs=inputs,
+                hint="look for a loop whose condition never becomes false, or a very slow step.",
+            )
+        if res.error is not None:
+            if res.error.type == "NotImplementedError":
+                self.fail(
+                    "not implemented yet (your function raises NotImplementedError)",
+                    hint="replace the `raise NotImplementedError(...)` line with your code.",
+                )
+            self.fail(
+                f"your function raised {res.error.type}: {res.error.message}".rstrip(": "),
+                inputs=inputs,
+                note=_tail(res.error.traceback),
+            )
+
+    # ----------------------------------------------------------------- comparing results
+
+    def number(self, value: Any, inputs: Mapping | None, *, expected: Any = None) -> float:
+        """The result as a float, or a failure saying why it is not a number / is NaN."""
+        x, problem = as_number(value)
+        if problem:
+            self.fail(problem, inputs=inputs, expected=expected, got=None)
+        assert x is not None
+        if math.isnan(x) or math.isinf(x):
+            self.fail(f"returned {x}", inputs=inputs, expected=expected, got=value)
+        return x
+
+    def expect_number(
+        self,
+        value: Any,
+        expected: float,
+        inputs: Mapping[str, Any],
+        variants: Sequence[Variant] = (),
+        *,
+        hint: str = "",
+        rtol: float = RTOL,
+        atol: float = ATOL,
+        wrong: str = "returns the wrong value",
+    ) -> float:
+        """Fail unless the result converts to a number close to ``expected``."""
+        x = self.number(value, inputs, expected=float(expected))
+        if _close(x, expected, rtol, atol):
+            return x
+        v = match_variant(x, expected, variants, rtol, atol)
+        self.fail(
+            v.symptom if v else wrong,
+            inputs=inputs,
+            expected=float(expected),
+            got=value,
+            hint=(v.hint if v and v.hint else hint),
+        )
+
+    def tensor(
+        self,
+        value: Any,
+        inputs: Mapping[str, Any],
+        shape: tuple[int, ...],
+        *,
+        expected: Any = None,
+        shape_hints: Mapping[tuple[int, ...], tuple[str, str]] | None = None,
+        what: str = "the result",
+    ) -> TensorValue:
+        """Require a floating torch tensor of ``shape`` without NaN; return it."""
+        if not isinstance(value, TensorValue):
+            if isinstance(value, np.ndarray | float | int) and not isinstance(value, bool):
+                self.fail(
+                    f"{what} is {describe_type(value)}, expected a torch tensor",
+                    inputs=inputs,
+                    expected=expected,
+                    got=value,
+                    hint="keep the computation in torch (no .item(), .numpy() or np.*), so the "
+                    "agent can use the result in its update.",
+                )
+            self.fail(
+                f"{what} is {describe_type(value)}, expected a tensor of shape {shape}",
+                inputs=inputs,
+                expected=expected,
+            )
+        if value.shape != tuple(shape):
+            symptom, hint = (shape_hints or {}).get(
+                value.shape,
+                (f"{what} has shape {value.shape}, expected {tuple(shape)}", ""),
+            )
+            self.fail(symptom, inputs=inputs, expected=expected, got=value, hint=hint)
+        if not value.dtype.startswith("torch.float"):
+            self.fail(
+                f"{what} has dtype {value.dtype}, expected a floating tensor (torch.float32)",
+                inputs=inputs,
+                expected=expected,
+                got=value,
+                hint="an integer or bool tensor loses the fractional part; convert with .float().",
+            )
+        if not np.all(np.isfinite(value.array)):
+            self.fail(f"{what} contains NaN or inf", inputs=inputs, expected=expected, got=value)
+        return value
+
+    def unchanged(
+        self, before: Any, after: Any, what: str, inputs: Mapping[str, Any] | None, hint: str = ""
+    ) -> None:
+        """Fail when an argument that must only be read was changed by the call."""
+        if not same(to_plain(before), after):
+            self.fail(
+                f"changed its input {what} in place",
+                inputs=inputs,
+                expected=f"{what} left as it was: {fmt(before)}",
+                got=f"{what} after the call: {fmt(after)}",
+                hint=hint
+                or f"{what} should only be read: compute a new value instead of writing into it "
+                "(avoid +=, [...] = and *_ methods on it).",
+            )
+
+
+def _fmt_input(value: Any) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    return fmt(value)
+
+
+def _tail(tb: str, lines: int = 3) -> str:
+    rows = [r for r in tb.strip().splitlines() if r.strip()]
+    return "\n".join(rows[-lines:]) if rows else ""
+
+
+def named_inputs(names: Sequence[str], args: tuple, kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The call's arguments by parameter name, for the "input" block of a message."""
+    out = dict(zip(names, args, strict=False))
+    out.update(kwargs)
+    return out
+
+
+def scalar_cases(
+    c: Check,
+    names: Sequence[str],
+    reference: Callable[..., Any],
+    cases: Sequence[tuple[tuple, dict]],
+    variants: Callable[..., Sequence[Variant]],
+    hint: str,
+) -> None:
+    """Run deterministic cases of a function returning one number; fail on the first mismatch.
+
+    ``variants(*args, **kwargs)`` lists what the known wrong implementations return there.
+    """
+    results = c.call_many(
+        [(args, kwargs) for args, kwargs in cases],
+        lambda i: named_inputs(names, *cases[i]),
+    )
+    for (args, kwargs), res in zip(cases, results, strict=True):
+        c.n_cases += 1
+        expected = float(reference(*args, **kwargs))
+        c.expect_number(
+            res.value, expected, named_inputs(names, args, kwargs), variants(*args, **kwargs),
+            hint=hint,
+        )

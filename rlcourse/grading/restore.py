@@ -1,0 +1,236 @@
+"""Restore the official check cells of a submission, matched by cell metadata.
+
+The grader never trusts a submission's check cells. :func:`plan` takes the student's
+notebook and the official one from ``course/`` and returns the cells to run:
+
+- first the official setup cells (the imports the exercises need);
+- then the student's cells in the student's order, except check cells and the summary
+  cell (recognised by their metadata or by the official source, even when moved);
+- the official check cell of each exercise right after the student's exercise cell for it,
+  which is found by its metadata (``rlcourse.exercise`` or nbgrader ``grade_id``), or, when
+  the student lost that metadata, by the last cell that defines the function.
+
+So a check cell that was edited, deleted, moved or turned into markdown is graded with the
+official one; exercise cells are the student's. Exercises, numbers and points come from the
+official notebook only, never from the student's metadata.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import nbformat
+
+__all__ = [
+    "OfficialExercise",
+    "OfficialNotebook",
+    "Plan",
+    "PlanCell",
+    "load_course",
+    "official_notebook",
+    "plan",
+]
+
+
+@dataclass(frozen=True)
+class OfficialExercise:
+    """One exercise of an official notebook."""
+
+    name: str
+    number: str
+    points: float
+    check_source: str
+    placeholder: str  # the exercise cell as distributed (an untouched one is "missing")
+
+
+@dataclass(frozen=True)
+class OfficialNotebook:
+    """The official (course) version of one notebook."""
+
+    name: str
+    exercises: tuple[OfficialExercise, ...]
+    setup_sources: tuple[str, ...]
+    summary_sources: tuple[str, ...]
+
+
+@dataclass
+class PlanCell:
+    """One cell to run: ``kind`` is ``setup`` (official), ``student`` or ``check`` (official)."""
+
+    source: str
+    kind: str
+    exercise: str | None = None  # the exercise a check cell checks
+    defines: tuple[str, ...] = ()  # the exercises whose exercise cell this student cell is
+    index: int | None = None  # position in the student's notebook
+    helper: bool = False  # a student cell re-run after a kernel restart (defs, imports)
+
+
+@dataclass
+class Plan:
+    """What to run for one submission, and what is already known without running."""
+
+    cells: list[PlanCell]
+    missing: dict[str, str] = field(default_factory=dict)  # exercise -> reason
+    notes: list[str] = field(default_factory=list)
+
+
+def _rl(cell: Any) -> dict[str, Any]:
+    meta = cell.get("metadata", {}).get("rlcourse", {})
+    return meta if isinstance(meta, dict) else {}
+
+
+def _nbg(cell: Any) -> dict[str, Any]:
+    meta = cell.get("metadata", {}).get("nbgrader", {})
+    return meta if isinstance(meta, dict) else {}
+
+
+def _norm(source: str) -> str:
+    return "\n".join(line.rstrip() for line in source.strip().splitlines())
+
+
+def official_notebook(nb: Any, name: str) -> OfficialNotebook:
+    """Read the exercises, points and setup cells of an official course notebook."""
+    exercise_cells: dict[str, str] = {}
+    exercises: list[OfficialExercise] = []
+    setup: list[str] = []
+    summary: list[str] = []
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        meta, grading = _rl(cell), _nbg(cell)
+        role = meta.get("role")
+        if role == "setup":
+            setup.append(cell.source)
+        elif role == "summary":
+            summary.append(cell.source)
+        elif role == "exercise" and meta.get("exercise"):
+            exercise_cells[str(meta["exercise"])] = cell.source
+        elif role == "check" and meta.get("exercise"):
+            ex = str(meta["exercise"])
+            exercises.append(
+                OfficialExercise(
+                    name=ex,
+                    number=str(meta.get("number", "")),
+                    points=float(grading.get("points", 1)),
+                    check_source=cell.source,
+                    placeholder=exercise_cells.get(ex, ""),
+                )
+            )
+    if not exercises:
+        raise ValueError(f"official notebook {name} has no check cells with rlcourse metadata")
+    return OfficialNotebook(name, tuple(exercises), tuple(setup), tuple(summary))
+
+
+def load_course(course_dir: str | Path) -> dict[str, OfficialNotebook]:
+    """Every official notebook of ``course_dir`` (``NN_name.ipynb``), by name."""
+    course_dir = Path(course_dir)
+    paths = sorted(course_dir.glob("[0-9][0-9]_*.ipynb"))
+    if not paths:
+        raise FileNotFoundError(
+            f"no course notebooks (NN_name.ipynb) in {course_dir}; run "
+            "`python -m rlcourse build-course` or pass --course DIR"
+        )
+    return {p.stem: official_notebook(nbformat.read(p, as_version=4), p.stem) for p in paths}
+
+
+def _defines(source: str, name: str) -> bool:
+    """Whether ``source`` binds ``name`` at top level (def, assignment, import)."""
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return re.search(rf"^\s*def\s+{re.escape(name)}\s*\(", source, re.MULTILINE) is not None
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            if node.name == name:
+                return True
+        elif isinstance(node, ast.Assign | ast.AnnAssign):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            if any(isinstance(t, ast.Name) and t.id == name for t in targets):
+                return True
+        elif isinstance(node, ast.Import | ast.ImportFrom):
+            if any((a.asname or a.name.split(".")[0]) == name for a in node.names):
+                return True
+    return False
+
+
+def _is_check_cell(cell: Any, official: OfficialNotebook, check_sources: set[str]) -> bool:
+    meta, grading = _rl(cell), _nbg(cell)
+    if meta.get("role") == "check" or grading.get("grade") is True:
+        return True
+    if str(grading.get("grade_id", "")).startswith("check_"):
+        return True
+    return _norm(cell.source) in check_sources
+
+
+def _is_summary_cell(cell: Any, official: OfficialNotebook) -> bool:
+    if _rl(cell).get("role") == "summary":
+        return True
+    return _norm(cell.source) in {_norm(s) for s in official.summary_sources}
+
+
+def _claims(cell: Any, name: str) -> bool:
+    meta, grading = _rl(cell), _nbg(cell)
+    if meta.get("role") == "exercise" and meta.get("exercise") == name:
+        return True
+    return grading.get("grade_id") == f"exercise_{name}"
+
+
+def _choose_exercise_cell(
+    cells: list[tuple[int, Any]], ex: OfficialExercise
+) -> tuple[int | None, str]:
+    """Index of the student cell holding ``ex`` and how it was found."""
+    placeholder = _norm(ex.placeholder)
+    claimed = [i for i, c in cells if _claims(c, ex.name)]
+    if claimed:
+        edited = [i for i in claimed if _norm(dict(cells)[i].source) != placeholder]
+        return (edited or claimed)[-1], "metadata"
+    defining = [i for i, c in cells if _defines(c.source, ex.name)]
+    if defining:
+        return defining[-1], "definition"
+    return None, ""
+
+
+def plan(nb: Any, official: OfficialNotebook) -> Plan:
+    """The cells to run for one student notebook, with the official check cells restored."""
+    check_sources = {_norm(ex.check_source) for ex in official.exercises}
+    code: list[tuple[int, Any]] = []
+    dropped = 0
+    for index, cell in enumerate(nb.cells):
+        if cell.get("cell_type") != "code":
+            continue
+        if _is_check_cell(cell, official, check_sources) or _is_summary_cell(cell, official):
+            dropped += 1
+            continue
+        code.append((index, cell))
+
+    result = Plan(cells=[PlanCell(s, "setup") for s in official.setup_sources])
+    after: dict[int, list[OfficialExercise]] = {}
+    for ex in official.exercises:
+        where, how = _choose_exercise_cell(code, ex)
+        if where is None:
+            result.missing[ex.name] = f"no exercise cell or definition of {ex.name} found"
+            continue
+        source = dict(code)[where].source
+        if _norm(source) == _norm(ex.placeholder):
+            result.missing[ex.name] = "exercise not attempted (cell unchanged)"
+            continue
+        if how == "definition":
+            result.notes.append(f"{ex.number} {ex.name}: exercise cell found by its definition")
+        after.setdefault(where, []).append(ex)
+
+    for index, cell in code:
+        meta = _rl(cell)
+        helper = not meta or meta.get("role") in {"setup", "exercise"}
+        defines = tuple(ex.name for ex in after.get(index, []))
+        result.cells.append(
+            PlanCell(cell.source, "student", None, defines, index=index, helper=helper)
+        )
+        for ex in after.get(index, []):
+            result.cells.append(PlanCell(ex.check_source, "check", ex.name))
+    if dropped:
+        result.notes.append(f"{dropped} check/summary cell(s) of the submission replaced")
+    return result

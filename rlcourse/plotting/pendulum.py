@@ -1,0 +1,241 @@
+"""Pendulum swing-up figures: the signals over time, a filmstrip of poses, an animation.
+
+Every function takes a trajectory as returned by ``rlcourse.training.simulate`` (anything with
+``observations`` and ``actions``; observations are ``[sin θ, cos θ, θ̇]``, θ = 0 upright) or a
+dict of them, labelled, to compare controllers on the same axes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from rlcourse.envs.pendulum_model import DISCRETE_TORQUES
+
+__all__ = [
+    "PendulumSignals",
+    "pendulum_signals",
+    "plot_swing_up",
+    "plot_filmstrip",
+    "swing_up_animation",
+    "swing_up_html",
+    "REWARD_REFERENCES",
+    "draw_reward_references",
+]
+
+DT = 0.05  # s, the pendulum environment's sample time
+
+# Episode returns worth drawing on a pendulum learning curve (see the spec's bounds.md).
+REWARD_REFERENCES: dict[str, float] = {
+    "MATLAB DQN stop value (−1100)": -1100.0,
+    "MATLAB DDPG stop value (−740)": -740.0,
+    "best found, trajectory optimisation (≈ −708)": -708.0,
+}
+
+
+@dataclass(frozen=True)
+class PendulumSignals:
+    """The signals of one swing-up, as numpy arrays.
+
+    Attributes:
+        t: (N+1,) time of each state in s, starting at 0.
+        theta: (N+1,) angle from upright in rad, wrapped to [−π, π).
+        theta_dot: (N+1,) angular velocity in rad/s.
+        torque: (N,) torque in N·m held from ``t[k]`` to ``t[k+1]``.
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    torque: np.ndarray
+
+
+def pendulum_signals(trajectory: Any, dt: float = DT) -> PendulumSignals:
+    """Time, wrapped angle, angular velocity and torque of a pendulum trajectory.
+
+    Args:
+        trajectory: has ``observations`` ((N+1, 3) or (N, 3) rows ``[sin θ, cos θ, θ̇]``) and
+            ``actions`` (N torques in N·m, or N discrete indices into (−2, 0, 2) N·m).
+        dt: sample time in s.
+    """
+    obs = np.asarray(trajectory.observations, dtype=float)
+    if obs.ndim != 2 or obs.shape[1] != 3:
+        raise ValueError(
+            f"observations have shape {obs.shape}, expected (N, 3) rows [sin θ, cos θ, θ̇]: "
+            "pass a trajectory of a rlcourse pendulum environment"
+        )
+    actions = np.asarray(trajectory.actions)
+    if actions.dtype.kind in "iu":  # a discrete agent: action indices, not torques
+        torque = np.asarray(DISCRETE_TORQUES, dtype=float)[actions.reshape(-1)]
+    else:
+        torque = actions.astype(float).reshape(len(actions), -1)[:, 0]
+    theta = np.arctan2(obs[:, 0], obs[:, 1])
+    theta = np.where(theta >= np.pi, theta - 2 * np.pi, theta)  # [−π, π), as angle_wrap
+    t = dt * np.arange(len(obs))
+    if len(obs) == len(torque):  # observations after each step only: time starts at dt
+        t = t + dt
+    return PendulumSignals(t=t, theta=theta, theta_dot=obs[:, 2], torque=torque)
+
+
+def _as_dict(trajectories: Any) -> dict[str, Any]:
+    if isinstance(trajectories, Mapping):
+        return dict(trajectories)
+    return {"": trajectories}
+
+
+def _break_wraps(theta: np.ndarray) -> np.ndarray:
+    """θ with NaN where it wraps from −π to π, so the line is not drawn across the plot."""
+    theta = theta.astype(float).copy()
+    jumps = np.flatnonzero(np.abs(np.diff(theta)) > np.pi) + 1
+    return np.insert(theta, jumps, np.nan)
+
+
+def _break_wraps_t(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    jumps = np.flatnonzero(np.abs(np.diff(theta)) > np.pi) + 1
+    return np.insert(t.astype(float), jumps, np.nan)
+
+
+def plot_swing_up(
+    trajectories: Any,
+    dt: float = DT,
+    title: str = "Pendulum swing-up",
+) -> Figure:
+    """Angle, angular velocity and torque against time, one line per trajectory.
+
+    Args:
+        trajectories: one trajectory, or a dict label → trajectory to compare controllers.
+        dt: sample time in s.
+        title: figure title.
+
+    Returns:
+        The figure (three stacked axes sharing the time axis).
+    """
+    fig, (ax_theta, ax_rate, ax_torque) = plt.subplots(
+        3, 1, figsize=(8, 6.5), sharex=True, layout="constrained"
+    )
+    for label, trajectory in _as_dict(trajectories).items():
+        s = pendulum_signals(trajectory, dt)
+        (line,) = ax_theta.plot(
+            _break_wraps_t(s.t, s.theta), _break_wraps(s.theta), label=label or None
+        )
+        ax_rate.plot(s.t, s.theta_dot, color=line.get_color(), label=label or None)
+        # the torque is held over each step: draw it as a staircase
+        edges = dt * np.arange(len(s.torque) + 1)
+        ax_torque.stairs(s.torque, edges, color=line.get_color(), baseline=None)
+    ax_theta.axhline(0.0, color="0.5", lw=0.8, ls="--")
+    ax_theta.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi], ["−π", "−π/2", "0", "π/2", "π"])
+    ax_theta.set_ylabel("angle θ (rad)\n0 = upright, ±π = hanging")
+    ax_rate.set_ylabel("angular velocity θ̇ (rad/s)")
+    ax_torque.set_ylabel("torque τ (N·m)")
+    ax_torque.set_ylim(-2.3, 2.3)
+    ax_torque.set_xlabel("time t (s)")
+    for ax in (ax_theta, ax_rate, ax_torque):
+        ax.grid(alpha=0.3)
+    if len(_as_dict(trajectories)) > 1 or "" not in _as_dict(trajectories):
+        ax_theta.legend(loc="upper right", fontsize="small")
+    fig.suptitle(title)
+    return fig
+
+
+def _draw_pose(ax: Axes, theta: float, length: float = 1.0) -> None:
+    x, y = length * np.sin(theta), length * np.cos(theta)  # θ = 0 points up
+    ax.plot([0.0, x], [0.0, y], color="tab:blue", lw=3, solid_capstyle="round")
+    ax.plot(x, y, "o", color="tab:red", ms=9)
+    ax.plot(0.0, 0.0, "ko", ms=4)
+    ax.set_xlim(-1.25 * length, 1.25 * length)
+    ax.set_ylim(-1.25 * length, 1.25 * length)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def plot_filmstrip(
+    trajectory: Any,
+    times: Sequence[float] | None = None,
+    n_frames: int = 8,
+    dt: float = DT,
+    title: str = "Swing-up, pose by pose",
+) -> Figure:
+    """A row of pendulum poses at chosen times, each labelled with time and torque.
+
+    Args:
+        trajectory: one pendulum trajectory.
+        times: times in s to draw (nearest sample); default ``n_frames`` evenly spaced
+            over the first 8 s (where the swing-up happens).
+        n_frames: number of poses when ``times`` is not given.
+        dt: sample time in s.
+        title: figure title.
+    """
+    s = pendulum_signals(trajectory, dt)
+    if times is None:
+        times = np.linspace(s.t[0], min(s.t[-1], 8.0), n_frames)
+    indices = [int(np.argmin(np.abs(s.t - time))) for time in times]
+    fig, axes = plt.subplots(
+        1, len(indices), figsize=(1.3 * len(indices), 2.0), layout="constrained", squeeze=False
+    )
+    for ax, k in zip(axes[0], indices, strict=True):
+        _draw_pose(ax, s.theta[k])
+        torque = s.torque[min(k, len(s.torque) - 1)]
+        ax.set_title(f"t = {s.t[k]:.1f} s\nτ = {torque:+.1f} N·m", fontsize="small")
+    fig.suptitle(title)
+    return fig
+
+
+def swing_up_animation(
+    trajectory: Any,
+    dt: float = DT,
+    frame_every: int = 4,
+    figsize: tuple[float, float] = (3.0, 3.0),
+    dpi: int = 60,
+) -> FuncAnimation:
+    """A small matplotlib animation of the pendulum (every ``frame_every``-th state).
+
+    Close the figure afterwards (``plt.close(anim._fig)``) or use :func:`swing_up_html`.
+    """
+    if frame_every < 1:
+        raise ValueError(f"frame_every must be a positive integer, got {frame_every}")
+    s = pendulum_signals(trajectory, dt)
+    frames = np.arange(0, len(s.t), frame_every)
+    fig, ax = plt.subplots(figsize=figsize, dpi=dpi, layout="constrained")
+    _draw_pose(ax, s.theta[0])
+    rod, bob = ax.lines[0], ax.lines[1]
+    label = ax.set_title("")
+
+    def update(k: int) -> tuple:
+        x, y = np.sin(s.theta[k]), np.cos(s.theta[k])
+        rod.set_data([0.0, x], [0.0, y])
+        bob.set_data([x], [y])
+        torque = s.torque[min(k, len(s.torque) - 1)]
+        label.set_text(f"t = {s.t[k]:4.1f} s   τ = {torque:+.1f} N·m")
+        return rod, bob, label
+
+    return FuncAnimation(fig, update, frames=frames, interval=1000 * dt * frame_every, blit=False)
+
+
+def swing_up_html(trajectory: Any, dt: float = DT, frame_every: int = 8, **kwargs: Any) -> str:
+    """The animation as self-contained HTML/JavaScript (``to_jshtml``), figure closed.
+
+    Show it in a notebook with ``IPython.display.HTML(swing_up_html(trajectory))``.
+    """
+    animation = swing_up_animation(trajectory, dt=dt, frame_every=frame_every, **kwargs)
+    try:
+        return animation.to_jshtml(default_mode="once")
+    finally:
+        plt.close(animation._fig)
+
+
+def draw_reward_references(
+    ax: Axes, references: Mapping[str, float] | None = None, colors: Sequence[str] | None = None
+) -> None:
+    """Horizontal reference lines (MATLAB stop values, best found return) on a reward plot."""
+    references = REWARD_REFERENCES if references is None else references
+    colors = colors or ["tab:orange", "tab:green", "tab:purple", "tab:brown"]
+    for (label, value), color in zip(references.items(), colors, strict=False):
+        ax.axhline(value, color=color, ls="--", lw=1.2, label=label)

@@ -1,0 +1,141 @@
+"""Training curves and a live Episode-Manager-style plot for ``rlcourse.training.train``."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+__all__ = ["plot_training", "LivePlot", "in_notebook"]
+
+
+def in_notebook() -> bool:
+    """True inside a Jupyter kernel (where a live plot can be redrawn in place)."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    shell = get_ipython()
+    return shell is not None and type(shell).__name__ == "ZMQInteractiveShell"
+
+
+def plot_training(
+    history: Any,
+    *,
+    stop_value: float | None = None,
+    optimum: float | None = None,
+    title: str = "Training progress",
+    ax: Axes | None = None,
+) -> Figure:
+    """Episode reward, running average and Q0 per episode, like MATLAB's Episode Manager.
+
+    Parameters
+    ----------
+    history
+        A ``TrainingHistory`` (or anything with ``episode_rewards``, ``average_rewards``, ``q0``).
+    stop_value
+        Draw the stop threshold (e.g. −1100 for the DQN swing-up) as a dashed line.
+    optimum
+        Draw the best achievable return (e.g. about −708 for the swing-up) as a dotted line.
+    title
+        Figure title.
+    ax
+        Axes to draw into; a new figure when None.
+    """
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+    else:
+        fig = ax.figure
+    _draw(ax, history, stop_value=stop_value, optimum=optimum, title=title)
+    fig.tight_layout()
+    return fig
+
+
+def _draw(
+    ax: Axes, history: Any, *, stop_value: float | None, optimum: float | None, title: str
+) -> None:
+    ax.clear()
+    episodes = np.arange(1, len(history.episode_rewards) + 1)
+    ax.plot(
+        episodes,
+        history.episode_rewards,
+        "o-",
+        ms=2.5,
+        lw=0.8,
+        alpha=0.6,
+        color="tab:blue",
+        label="episode reward",
+    )
+    ax.plot(
+        episodes,
+        history.average_rewards,
+        lw=2.0,
+        color="tab:red",
+        label="average reward (running window)",
+    )
+    q0 = np.asarray(history.q0, dtype=float)
+    if q0.size and np.isfinite(q0).any():
+        ax.plot(episodes, q0, lw=1.2, color="tab:orange", label="episode Q0 (critic estimate)")
+    if stop_value is not None:
+        ax.axhline(stop_value, ls="--", color="k", lw=1.0, label=f"stop value ({stop_value:g})")
+    if optimum is not None:
+        ax.axhline(optimum, ls=":", color="tab:green", lw=1.5, label=f"optimum (≈ {optimum:g})")
+    evaluations = getattr(history, "evaluations", [])
+    if evaluations:
+        ep, ret = zip(*evaluations, strict=True)
+        ax.plot(ep, ret, "s", ms=4, color="tab:purple", label="evaluation (greedy)")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("return (sum of rewards per episode)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize="small")
+
+
+class LivePlot:
+    """Redraws the training curve in a notebook while ``train`` runs.
+
+    At most one redraw every ``interval`` seconds so that plotting does not slow training.
+    Outside a notebook it does nothing (the tqdm bar is the progress display there).
+    """
+
+    def __init__(
+        self,
+        *,
+        stop_value: float | None = None,
+        optimum: float | None = None,
+        title: str = "Training progress (live)",
+        interval: float = 1.0,
+    ) -> None:
+        self.stop_value, self.optimum, self.title = stop_value, optimum, title
+        self.interval = interval
+        self.enabled = in_notebook()
+        self._last = -np.inf
+        self._fig: Figure | None = None
+        self._handle: Any = None
+
+    def update(self, history: Any, force: bool = False) -> None:
+        """Redraw if ``interval`` seconds passed since the last redraw (or ``force``)."""
+        now = time.monotonic()
+        if not self.enabled or (not force and now - self._last < self.interval):
+            return
+        self._last = now
+        from IPython.display import display
+
+        if self._fig is None:
+            self._fig, _ = plt.subplots(figsize=(8, 4.5))
+            plt.close(self._fig)  # keep it out of the inline backend's automatic display
+        ax = self._fig.axes[0]
+        _draw(ax, history, stop_value=self.stop_value, optimum=self.optimum, title=self.title)
+        self._fig.tight_layout()
+        if self._handle is None:
+            self._handle = display(self._fig, display_id=True)
+        else:
+            self._handle.update(self._fig)
+
+    def close(self) -> None:
+        """Stop updating (the last drawing stays in the notebook)."""
+        self.enabled = False

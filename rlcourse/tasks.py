@@ -1,0 +1,287 @@
+"""The course's training tasks: environment + agent preset + training options + evaluation.
+
+``python -m rlcourse train TASK`` and ``evaluate`` use this registry; so can notebooks::
+
+    task = rlcourse.tasks.get("pendulum-dqn")
+    agent = task.make_agent(seed=0)
+    history = task.train(agent, seed=0)
+    task.evaluate(agent)  # {"return": ..., "returns": [...]}
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from rlcourse.config import quick_mode
+from rlcourse.training import TrainingHistory, TrainingOptions, evaluate, train
+
+__all__ = ["Task", "TASKS", "get", "names", "ACC_LEAD_STARTS"]
+
+ACC_LEAD_STARTS: tuple[float, ...] = (41.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)
+"""Lead-car start positions (m) an ACC agent is judged over; MATLAB's demonstration uses 80 m."""
+
+
+def _resolve(ref: str) -> Any:
+    module_name, _, name = ref.partition(":")
+    return getattr(importlib.import_module(module_name), name)
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """One trainable task of the course."""
+
+    name: str
+    """Registry key, e.g. "pendulum-dqn"."""
+    env_id: str
+    """Gymnasium id of the environment."""
+    agent_class: str
+    """"module:Class" of the agent, imported when first needed."""
+    presets: str | None
+    """"module:NAME" of the preset dict (name → config), or None: the config's defaults."""
+    default_preset: str | None
+    """Preset used when none is given."""
+    options_full: TrainingOptions
+    """Training options of a real run."""
+    options_quick: TrainingOptions
+    """Training options with ``RLCOURSE_QUICK=1`` or ``--quick`` (seconds)."""
+    preset_options: tuple[tuple[str, TrainingOptions], ...] = ()
+    """Full training options that replace ``options_full`` for particular presets."""
+    evaluation_episodes: int = 1
+    """Deterministic evaluation episodes (ignored when ``evaluation_reset_options`` is set)."""
+    evaluation_reset_options: tuple[dict[str, Any], ...] | None = None
+    """One evaluation episode per entry, reset with these options."""
+    evaluation_max_steps: int | None = None
+    """Cut evaluation episodes after this many steps (CliffWalking has no time limit)."""
+    stop_value: float | None = None
+    """The stop threshold drawn on training plots."""
+    optimum: float | None = None
+    """The best known return (bounds.md), drawn on training plots."""
+    description: str = ""
+    """One line for ``--help``."""
+
+    def make_env(self, **kwargs: Any) -> gym.Env:
+        """A fresh environment of this task."""
+        import rlcourse.envs  # noqa: F401  (registers the course's environments)
+
+        return gym.make(self.env_id, **kwargs)
+
+    def preset_names(self) -> list[str]:
+        """Names accepted by ``make_agent(preset=...)``."""
+        return sorted(_resolve(self.presets)) if self.presets else []
+
+    def config(self, preset: str | None = None) -> Any:
+        """The config of ``preset`` (default: ``default_preset``), or None for the defaults."""
+        preset = preset or self.default_preset
+        if self.presets is None:
+            if preset is not None:
+                raise ValueError(f"task {self.name!r} has no presets; got preset {preset!r}")
+            return None
+        table = _resolve(self.presets)
+        if preset not in table:
+            raise ValueError(
+                f"unknown preset {preset!r} for {self.name!r}: use one of {sorted(table)}"
+            )
+        return table[preset]
+
+    def make_agent(
+        self, preset: str | None = None, seed: int = 0, config: Any = None, **agent_kwargs: Any
+    ) -> Any:
+        """A new agent for this task's spaces; ``agent_kwargs`` are function overrides."""
+        env = self.make_env()
+        try:
+            agent_class = _resolve(self.agent_class)
+            config = config if config is not None else self.config(preset)
+            return agent_class(
+                env.observation_space, env.action_space, config=config, seed=seed, **agent_kwargs
+            )
+        finally:
+            env.close()
+
+    def options(self, quick: bool | None = None, preset: str | None = None) -> TrainingOptions:
+        """The training options: quick ones when ``quick`` (default: ``RLCOURSE_QUICK``)."""
+        if quick_mode() if quick is None else quick:
+            return self.options_quick
+        return dict(self.preset_options).get(preset or self.default_preset or "", self.options_full)
+
+    def train(
+        self,
+        agent: Any,
+        options: TrainingOptions | None = None,
+        *,
+        seed: int = 0,
+        progress: bool = True,
+        live_plot: Any = None,
+    ) -> TrainingHistory:
+        """``rlcourse.training.train`` on a fresh env of this task."""
+        env = self.make_env()
+        try:
+            options = options if options is not None else self.options()
+            return train(agent, env, options, seed=seed, progress=progress, live_plot=live_plot)
+        finally:
+            env.close()
+
+    def evaluate(self, agent: Any, *, seed: int = 0, episodes: int | None = None) -> dict[str, Any]:
+        """Deterministic evaluation: ``{"return": mean, "returns": [...], ...}``.
+
+        ACC: one episode per lead start in ``ACC_LEAD_STARTS``, plus ``"return_80m"``
+        (MATLAB's demonstration start). Other tasks: ``episodes`` seeded episodes.
+        """
+        env = self.make_env()
+        try:
+            if self.evaluation_reset_options:
+                n = len(self.evaluation_reset_options)
+                reset_options = self.evaluation_reset_options
+            else:
+                n, reset_options = episodes or self.evaluation_episodes, None
+            returns = evaluate(
+                agent,
+                env,
+                episodes=n,
+                seed=seed,
+                reset_options=reset_options,
+                max_steps=self.evaluation_max_steps,
+            )
+        finally:
+            env.close()
+        result: dict[str, Any] = {"return": float(np.mean(returns)), "returns": returns}
+        if self.evaluation_reset_options:
+            result["reset_options"] = list(self.evaluation_reset_options)
+            for options, value in zip(self.evaluation_reset_options, returns, strict=True):
+                if options.get("x0_lead") == 80.0:
+                    result["return_80m"] = value
+        return result
+
+
+def _opts(**kwargs: Any) -> TrainingOptions:
+    return TrainingOptions(**kwargs)
+
+
+_PENDULUM_DQN_MATLAB = _opts(
+    max_episodes=1000, max_steps_per_episode=500, stop_criteria="AverageReward", stop_value=-1100.0
+)
+_PENDULUM_DDPG_MATLAB = _opts(
+    max_episodes=5000, max_steps_per_episode=400, stop_criteria="AverageReward", stop_value=-740.0
+)
+_ACC_MATLAB = _opts(
+    max_episodes=5000, max_steps_per_episode=600, stop_criteria="EpisodeReward", stop_value=260.0
+)
+
+TASKS: dict[str, Task] = {
+    task.name: task
+    for task in [
+        Task(
+            name="cliffwalking-qlearning",
+            env_id="CliffWalking-v1",
+            agent_class="rlcourse.agents.tabular:QLearningAgent",
+            presets=None,
+            default_preset=None,
+            options_full=_opts(max_episodes=500, max_steps_per_episode=500, stop_criteria=None),
+            options_quick=_opts(max_episodes=300, max_steps_per_episode=500, stop_criteria=None),
+            evaluation_max_steps=100,
+            optimum=-13.0,
+            description="tabular Q-learning on CliffWalking (off-policy: the cliff-edge path)",
+        ),
+        Task(
+            name="cliffwalking-sarsa",
+            env_id="CliffWalking-v1",
+            agent_class="rlcourse.agents.tabular:SarsaAgent",
+            presets=None,
+            default_preset=None,
+            options_full=_opts(max_episodes=500, max_steps_per_episode=500, stop_criteria=None),
+            options_quick=_opts(max_episodes=300, max_steps_per_episode=500, stop_criteria=None),
+            evaluation_max_steps=100,
+            optimum=-13.0,
+            description="tabular SARSA on CliffWalking (on-policy: the safer path)",
+        ),
+        Task(
+            name="cartpole-reinforce",
+            env_id="CartPole-v1",
+            agent_class="rlcourse.agents.reinforce:ReinforceAgent",
+            presets="rlcourse.agents.reinforce:REINFORCE_PRESETS",
+            default_preset="cartpole",
+            options_full=_opts(
+                max_episodes=1000,
+                stop_criteria="AverageReward",
+                stop_value=475.0,
+                score_averaging_window=10,
+            ),
+            options_quick=_opts(max_episodes=30, stop_criteria=None),
+            evaluation_episodes=5,
+            stop_value=475.0,
+            optimum=500.0,
+            description="REINFORCE (policy gradient, returns-to-go) on CartPole-v1",
+        ),
+        Task(
+            name="cartpole-dqn",
+            env_id="CartPole-v1",
+            agent_class="rlcourse.agents.dqn:DQNAgent",
+            presets="rlcourse.agents.dqn:DQN_PRESETS",
+            default_preset="cartpole",
+            options_full=_opts(
+                max_episodes=500,
+                stop_criteria="AverageReward",
+                stop_value=475.0,
+                score_averaging_window=10,
+            ),
+            options_quick=_opts(max_episodes=20, stop_criteria=None),
+            evaluation_episodes=5,
+            stop_value=475.0,
+            optimum=500.0,
+            description="DQN on CartPole-v1",
+        ),
+        Task(
+            name="pendulum-dqn",
+            env_id="rlcourse/PendulumSwingUpDiscrete-v0",
+            agent_class="rlcourse.agents.dqn:DQNAgent",
+            presets="rlcourse.agents.dqn:DQN_PRESETS",
+            default_preset="pendulum",
+            options_full=_PENDULUM_DQN_MATLAB,
+            options_quick=_opts(max_episodes=3, stop_criteria=None),
+            stop_value=-1100.0,
+            optimum=-708.0,
+            description="DQN swing-up with torques {-2, 0, 2} (MATLAB stop: average of 5 ≥ -1100)",
+        ),
+        Task(
+            name="pendulum-ddpg",
+            env_id="rlcourse/PendulumSwingUp-v0",
+            agent_class="rlcourse.agents.ddpg:DDPGAgent",
+            presets="rlcourse.agents.ddpg:DDPG_PRESETS",
+            default_preset="pendulum",
+            options_full=_PENDULUM_DDPG_MATLAB,
+            options_quick=_opts(max_episodes=3, stop_criteria=None),
+            stop_value=-740.0,
+            optimum=-708.0,
+            description="DDPG swing-up, torque in [-2, 2] (MATLAB stop: average of 5 ≥ -740)",
+        ),
+        Task(
+            name="acc-ddpg",
+            env_id="rlcourse/AdaptiveCruiseControl-v0",
+            agent_class="rlcourse.agents.ddpg:DDPGAgent",
+            presets="rlcourse.agents.ddpg:DDPG_PRESETS",
+            default_preset="acc",
+            options_full=_ACC_MATLAB,
+            options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
+            evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
+            stop_value=260.0,
+            optimum=108.0,
+            description="DDPG adaptive cruise control (MATLAB stop: one episode ≥ 260)",
+        ),
+    ]
+}
+
+
+def names() -> list[str]:
+    """The registered task names."""
+    return list(TASKS)
+
+
+def get(name: str) -> Task:
+    """The task called ``name``; a clear error lists the known ones."""
+    if name not in TASKS:
+        raise ValueError(f"unknown task {name!r}: choose one of {', '.join(TASKS)}")
+    return TASKS[name]

@@ -1,0 +1,395 @@
+"""Train an agent on an environment and simulate a policy: the Python version of MATLAB's
+``train(agent, env, rlTrainingOptions(...))`` and ``sim(env, agent)``.
+
+``train`` runs episodes, hands every transition to ``agent.observe`` (the agent learns when
+it decides to), shows a tqdm bar and, in a notebook, a live plot like MATLAB's Episode
+Manager, and stops on MATLAB's stop criteria. It returns a ``TrainingHistory``.
+``simulate`` runs one deterministic episode of any object with ``act(obs, explore=False)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections import defaultdict
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from torch import nn
+from tqdm import tqdm
+
+__all__ = [
+    "TrainingOptions",
+    "TrainingHistory",
+    "TrainingDivergedError",
+    "Trajectory",
+    "train",
+    "simulate",
+    "evaluate",
+    "STOP_CRITERIA",
+]
+
+StopCriteria = Literal[
+    "AverageReward",
+    "EpisodeReward",
+    "AverageSteps",
+    "GlobalStepCount",
+    "EpisodeCount",
+    "EvaluationStatistic",
+]
+STOP_CRITERIA: tuple[str, ...] = StopCriteria.__args__  # type: ignore[attr-defined]  # Literal
+
+
+class TrainingDivergedError(RuntimeError):
+    """The loss or a network parameter became NaN or infinite during training."""
+
+
+@dataclasses.dataclass
+class TrainingOptions:
+    """Settings of ``train``, mirroring MATLAB's ``rlTrainingOptions`` (same defaults)."""
+
+    max_episodes: int = 500
+    """Episodes to run at most (MaxEpisodes)."""
+    max_steps_per_episode: int = 500
+    """Steps after which an episode is cut (MaxStepsPerEpisode). The cut is a truncation:
+    the agent still bootstraps from the last state. The env's own time limit also applies."""
+    score_averaging_window: int = 5
+    """Episodes in the running average of rewards and steps (ScoreAveragingWindowLength)."""
+    stop_criteria: StopCriteria | None = "AverageSteps"
+    """What to compare with ``stop_value`` after every episode (StopTrainingCriteria):
+    "AverageReward", "EpisodeReward", "AverageSteps", "GlobalStepCount", "EpisodeCount",
+    "EvaluationStatistic" (the mean return of the last evaluation), or None (run all
+    episodes). Training stops when the value is ≥ ``stop_value``. The averages only count
+    once a full window of episodes exists."""
+    stop_value: float = 500.0
+    """Threshold for ``stop_criteria`` (StopTrainingValue)."""
+    evaluation_episodes: int | None = None
+    """Deterministic (greedy) evaluation episodes run every ``evaluation_frequency`` training
+    episodes (rlEvaluator NumEpisodes); None: no evaluation."""
+    evaluation_frequency: int = 10
+    """Training episodes between evaluations (rlEvaluator EvaluationFrequency)."""
+    evaluation_reset_options: tuple[dict[str, Any], ...] | None = None
+    """Reset options of the evaluation episodes, used in turn (e.g. ACC lead-car starts
+    ``({"x0_lead": 41.0}, {"x0_lead": 50.0}, ...)``); None: the env's own reset."""
+    evaluation_seed: int = 1_000_000
+    """Evaluation episode k resets its env with seed ``evaluation_seed + k``."""
+
+    def __post_init__(self) -> None:
+        for name in ("max_episodes", "max_steps_per_episode", "score_averaging_window"):
+            value = getattr(self, name)
+            if not isinstance(value, int | np.integer) or value < 1:
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if self.stop_criteria is not None and self.stop_criteria not in STOP_CRITERIA:
+            raise ValueError(
+                f"unknown stop_criteria {self.stop_criteria!r}: use one of {STOP_CRITERIA} or None"
+            )
+        if self.stop_criteria == "EvaluationStatistic" and not self.evaluation_episodes:
+            raise ValueError("stop_criteria='EvaluationStatistic' needs evaluation_episodes ≥ 1")
+
+
+@dataclasses.dataclass
+class TrainingHistory:
+    """What ``train`` records, one entry per episode (MATLAB's trainStats)."""
+
+    episode_rewards: list[float] = dataclasses.field(default_factory=list)
+    """Total reward of each training episode (with exploration)."""
+    average_rewards: list[float] = dataclasses.field(default_factory=list)
+    """Mean of the last ``score_averaging_window`` episode rewards."""
+    q0: list[float] = dataclasses.field(default_factory=list)
+    """The critic's estimate of the return from each episode's first observation."""
+    losses: list[float] = dataclasses.field(default_factory=list)
+    """Mean loss of each episode (the agent's "loss" or "critic_loss"), NaN if none."""
+    steps: list[int] = dataclasses.field(default_factory=list)
+    """Steps of each episode."""
+    elapsed: list[float] = dataclasses.field(default_factory=list)
+    """Wall time in seconds from the start of training to the end of each episode."""
+    logs: dict[str, list[float]] = dataclasses.field(default_factory=dict)
+    """Per-episode means of every value the agent logged (loss, epsilon, ...)."""
+    evaluations: list[tuple[int, float]] = dataclasses.field(default_factory=list)
+    """(episodes trained so far, mean deterministic return) of each evaluation."""
+    total_steps: int = 0
+    """Environment steps over all episodes."""
+    wall_time: float = 0.0
+    """Seconds the whole training took."""
+    stop_reason: str = ""
+    """Why training ended, e.g. "AverageReward -1087.2 >= -1100" or "max_episodes reached"."""
+
+    @property
+    def episodes(self) -> int:
+        """Number of episodes run."""
+        return len(self.episode_rewards)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (for JSON)."""
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass
+class Trajectory:
+    """One simulated episode."""
+
+    observations: np.ndarray
+    """(T + 1, *obs_shape): the start observation and the one after every step."""
+    actions: np.ndarray
+    """(T, *action_shape): the actions taken."""
+    rewards: np.ndarray
+    """(T,): the rewards received."""
+    infos: list[dict[str, Any]]
+    """The env's info dict after reset and after every step (T + 1 entries)."""
+    terminated: bool
+    """True if the episode reached a terminal state."""
+    truncated: bool
+    """True if it was cut by a time limit or ``max_steps``."""
+
+    @property
+    def total_reward(self) -> float:
+        """Sum of the rewards (the episode return)."""
+        return float(np.sum(self.rewards))
+
+    def __len__(self) -> int:
+        return len(self.rewards)
+
+
+def simulate(
+    policy: Any,
+    env: gym.Env,
+    *,
+    max_steps: int | None = None,
+    seed: int | None = None,
+    options: dict[str, Any] | None = None,
+) -> Trajectory:
+    """Run one episode with ``policy.act(obs, explore=False)`` and record it (MATLAB's ``sim``).
+
+    ``max_steps`` cuts the episode (MATLAB's MaxSteps); the env's time limit also applies.
+    ``seed`` and ``options`` go to ``env.reset`` (e.g. ``options={"x0_lead": 80.0}``).
+    """
+    obs, info = env.reset(seed=seed, options=options)
+    begin = getattr(policy, "begin_episode", None) or getattr(policy, "reset", None)
+    if callable(begin):
+        begin()
+    observations, actions, rewards, infos = [obs], [], [], [info]
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action = policy.act(obs, explore=False)
+        obs, reward, terminated, truncated, info = env.step(action)
+        observations.append(obs)
+        actions.append(action)
+        rewards.append(float(reward))
+        infos.append(info)
+        if max_steps is not None and len(rewards) >= max_steps:
+            truncated = truncated or not terminated
+            break
+    return Trajectory(
+        observations=np.asarray(observations),
+        actions=np.asarray(actions),
+        rewards=np.asarray(rewards, dtype=np.float64),
+        infos=infos,
+        terminated=bool(terminated),
+        truncated=bool(truncated),
+    )
+
+
+def evaluate(
+    policy: Any,
+    env: gym.Env,
+    *,
+    episodes: int = 1,
+    seed: int | None = None,
+    reset_options: tuple[dict[str, Any], ...] | list[dict[str, Any]] | None = None,
+    max_steps: int | None = None,
+) -> list[float]:
+    """Deterministic returns of ``episodes`` simulated episodes.
+
+    Episode k resets with seed ``seed + k`` (if a seed is given) and with
+    ``reset_options[k % len(reset_options)]`` (if given).
+    """
+    returns = []
+    for k in range(episodes):
+        options = reset_options[k % len(reset_options)] if reset_options else None
+        episode_seed = None if seed is None else seed + k
+        trajectory = simulate(policy, env, max_steps=max_steps, seed=episode_seed, options=options)
+        returns.append(trajectory.total_reward)
+    return returns
+
+
+def _modules(agent: Any) -> list[nn.Module]:
+    return [v for v in vars(agent).values() if isinstance(v, nn.Module)]
+
+
+def _check_finite(agent: Any, values: dict[str, float], where: str) -> None:
+    for name, value in values.items():
+        if not math.isfinite(value):
+            raise TrainingDivergedError(
+                f"training diverged {where}: {name} is {value}. Check your loss/target functions, "
+                "or lower the learning rate or enable gradient clipping"
+            )
+    for module in _modules(agent):
+        for pname, p in module.named_parameters():
+            if not bool(p.detach().isfinite().all()):
+                raise TrainingDivergedError(
+                    f"training diverged {where}: parameter {pname} of {type(module).__name__} "
+                    "holds NaN or inf. Lower the learning rate or enable gradient clipping"
+                )
+    table = getattr(agent, "Q", None)
+    if isinstance(table, np.ndarray) and not np.isfinite(table).all():
+        raise TrainingDivergedError(f"training diverged {where}: the Q table holds NaN or inf")
+
+
+def _stop_metric(options: TrainingOptions, history: TrainingHistory) -> float | None:
+    criteria, window = options.stop_criteria, options.score_averaging_window
+    full_window = history.episodes >= window
+    if criteria == "AverageReward":
+        return history.average_rewards[-1] if full_window else None
+    if criteria == "AverageSteps":
+        return float(np.mean(history.steps[-window:])) if full_window else None
+    if criteria == "EpisodeReward":
+        return history.episode_rewards[-1]
+    if criteria == "GlobalStepCount":
+        return float(history.total_steps)
+    if criteria == "EpisodeCount":
+        return float(history.episodes)
+    if criteria == "EvaluationStatistic" and history.evaluations:
+        return history.evaluations[-1][1]
+    return None
+
+
+def _make_live_plot(live_plot: Any, options: TrainingOptions) -> Any:
+    if live_plot is False:
+        return None
+    from rlcourse.plotting import training as training_plots
+
+    if live_plot is None:
+        if not training_plots.in_notebook():
+            return None
+        live_plot = True
+    if live_plot is True:
+        stop = (
+            options.stop_value
+            if options.stop_criteria in ("AverageReward", "EpisodeReward")
+            else None
+        )
+        return training_plots.LivePlot(stop_value=stop)
+    return live_plot  # an object with update(history) and close()
+
+
+def train(
+    agent: Any,
+    env: gym.Env,
+    options: TrainingOptions | None = None,
+    *,
+    seed: int | None = 0,
+    progress: bool = True,
+    live_plot: Any = None,
+    eval_env: gym.Env | None = None,
+) -> TrainingHistory:
+    """Train ``agent`` on ``env`` until a stop criterion fires or ``max_episodes`` ran.
+
+    Parameters
+    ----------
+    agent
+        Any object following ``rlcourse.agents.base.Agent``.
+    env
+        A Gymnasium environment; its action space must match the agent's.
+    options
+        ``TrainingOptions`` (MATLAB's rlTrainingOptions defaults when None).
+    seed
+        Seeds the env on the first episode (``env.reset(seed=seed)``) and restarts the agent's
+        random stream (``agent.seed(seed)``): same seed, same machine → same history.
+        None leaves both as they are (to continue a run).
+    progress
+        Show a tqdm bar with the episode, its reward and the running average.
+    live_plot
+        None: a live training plot in Jupyter notebooks only; True/False to force it on/off;
+        or an object with ``update(history)`` and ``close()``.
+    eval_env
+        Environment for the evaluation episodes (default: ``env`` itself).
+
+    Raises
+    ------
+    TrainingDivergedError
+        When a logged loss or a network parameter becomes NaN or infinite.
+    """
+    options = options if options is not None else TrainingOptions()
+    if seed is not None:
+        if hasattr(agent, "seed"):
+            agent.seed(seed)
+        env.action_space.seed(seed)
+    history = TrainingHistory()
+    plot = _make_live_plot(live_plot, options)
+    window = options.score_averaging_window
+    start = time.perf_counter()
+    bar = tqdm(total=options.max_episodes, disable=not progress, desc="training", unit="ep")
+    try:
+        for episode in range(1, options.max_episodes + 1):
+            obs, _ = env.reset(seed=seed if episode == 1 else None)
+            agent.begin_episode()
+            q0 = float(agent.q0(obs))
+            episode_reward, steps, logs = 0.0, 0, defaultdict(list)
+            for step in range(1, options.max_steps_per_episode + 1):
+                action = agent.act(obs, explore=True)
+                next_obs, reward, terminated, truncated, _ = env.step(action)
+                # the episode cut of max_steps_per_episode is a truncation: still bootstrap
+                truncated = truncated or step == options.max_steps_per_episode
+                log = agent.observe(obs, action, float(reward), next_obs, terminated, truncated)
+                for key, value in log.items():
+                    logs[key].append(float(value))
+                    if not math.isfinite(value):
+                        _check_finite(agent, log, f"in episode {episode}, step {step}")
+                episode_reward += float(reward)
+                steps += 1
+                obs = next_obs
+                if terminated or truncated:
+                    break
+            for key, value in agent.end_episode().items():
+                logs[key].append(float(value))
+            means = {k: float(np.mean(v)) for k, v in logs.items()}
+            _check_finite(agent, means, f"in episode {episode}")
+
+            history.episode_rewards.append(episode_reward)
+            history.average_rewards.append(float(np.mean(history.episode_rewards[-window:])))
+            history.q0.append(q0)
+            history.losses.append(means.get("loss", means.get("critic_loss", float("nan"))))
+            history.steps.append(steps)
+            history.total_steps += steps
+            for key, value in means.items():
+                history.logs.setdefault(key, [float("nan")] * (episode - 1)).append(value)
+            for values in history.logs.values():
+                if len(values) < episode:
+                    values.append(float("nan"))
+
+            if options.evaluation_episodes and episode % options.evaluation_frequency == 0:
+                returns = evaluate(
+                    agent,
+                    eval_env if eval_env is not None else env,
+                    episodes=options.evaluation_episodes,
+                    seed=options.evaluation_seed,
+                    reset_options=options.evaluation_reset_options,
+                )
+                history.evaluations.append((episode, float(np.mean(returns))))
+            history.elapsed.append(time.perf_counter() - start)
+
+            bar.update(1)
+            postfix = {
+                "reward": f"{episode_reward:.1f}",
+                "average": f"{history.average_rewards[-1]:.1f}",
+            }
+            bar.set_postfix(postfix, refresh=False)  # a plain dict keeps this order
+            if plot is not None:
+                plot.update(history)
+            metric = _stop_metric(options, history)
+            if metric is not None and metric >= options.stop_value:
+                history.stop_reason = (
+                    f"{options.stop_criteria} {metric:.4g} >= {options.stop_value:g}"
+                )
+                break
+        else:
+            history.stop_reason = f"max_episodes ({options.max_episodes}) reached"
+    finally:
+        bar.close()
+        history.wall_time = time.perf_counter() - start
+        if plot is not None:
+            plot.update(history, force=True)
+            plot.close()
+    return history
