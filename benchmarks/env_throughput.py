@@ -46,25 +46,18 @@ def _actions(env: gym.Env, n: int = 1024) -> list:
     return [env.action_space.sample() for _ in range(n)]
 
 
-def steps_per_second(make: Callable[[], gym.Env], seconds: float, repeats: int) -> float:
-    """Best steps/s over ``repeats`` runs of about ``seconds`` each (resets are counted in)."""
-    env = make()
-    actions = _actions(env)
-    env.reset(seed=0)
-    best = 0.0
-    for _ in range(repeats):
-        steps, start = 0, time.perf_counter()
-        while True:
-            for action in actions:
-                _, _, terminated, truncated, _ = env.step(action)
-                if terminated or truncated:
-                    env.reset()
-            steps += len(actions)
-            elapsed = time.perf_counter() - start
-            if elapsed >= seconds:
-                break
-        best = max(best, steps / elapsed)
-    return best
+def steps_per_second(env: gym.Env, actions: list, seconds: float) -> float:
+    """Steps/s of one run of about ``seconds`` (resets at episode ends are counted in)."""
+    steps, start = 0, time.perf_counter()
+    while True:
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        steps += len(actions)
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return steps / elapsed
 
 
 def main() -> None:
@@ -83,12 +76,20 @@ def main() -> None:
         "ACC, forced_response per step": lambda: gym.wrappers.TimeLimit(ForcedResponseACC(), 600),
         "rlcourse/VacuumRoom-v0": lambda: gym.make("rlcourse/VacuumRoom-v0"),
     }
-    rates = {}
+    envs = {name: make() for name, make in runs.items()}
+    actions = {name: _actions(env) for name, env in envs.items()}
+    for env in envs.values():
+        env.reset(seed=0)
+    # Round-robin: every env is measured once per round, so a change in machine load during
+    # the run affects all of them alike; the best round of each is kept.
+    rates = dict.fromkeys(envs, 0.0)
+    for _ in range(args.repeats):
+        for name, env in envs.items():
+            seconds = args.seconds / 4 if "forced_response" in name else args.seconds
+            rates[name] = max(rates[name], steps_per_second(env, actions[name], seconds))
     print(f"{'environment':40s} {'steps/s':>12s}")
-    for name, make in runs.items():
-        seconds = args.seconds / 4 if "forced_response" in name else args.seconds
-        rates[name] = steps_per_second(make, seconds, args.repeats)
-        print(f"{name:40s} {rates[name]:12,.0f}", flush=True)
+    for name, rate in rates.items():
+        print(f"{name:40s} {rate:12,.0f}")
 
     pendulum = rates["rlcourse/PendulumSwingUp-v0"] / rates["Pendulum-v1 (Gymnasium)"]
     discrete = rates["rlcourse/PendulumSwingUpDiscrete-v0"] / rates["Pendulum-v1 (Gymnasium)"]

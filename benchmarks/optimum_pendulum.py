@@ -3,7 +3,7 @@
 The plant is deterministic from the hanging start, so the best action sequence bounds the
 return of every policy. The sequence is optimised with L-BFGS-B (box bounds |u| ≤ 2) on the
 exact discrete plant of ``PendulumSwingUpEnv`` (θ̈ = 9.81·sin θ + u, the torque held for
-0.05 s, 4 classic RK4 substeps: the env's own integrator, operation for operation) with
+0.05 s, classic RK4 substeps: the env's own integrator, operation for operation) with
 gradients from a hand-written adjoint (backpropagation through the RK4 steps).
 
 Why a feedback term: upright is unstable (eigenvalue √9.81 ≈ 3.1 /s), so a pure open-loop
@@ -35,10 +35,12 @@ import rlcourse  # noqa: F401  (registers the environments)
 from rlcourse.baselines import EnergyLQRController, pendulum_lqr_gain
 from rlcourse.training import simulate
 
-G = 9.81  # θ̈ = G·sin θ + u (eq. 4.11 with m = l = 1, c = I = 0)
-DT, SUBSTEPS, HORIZON = 0.05, 4, 400
-U_MAX = 2.0
-GATE_ANGLE, GATE_WIDTH = 0.5, 0.05  # where the LQR feedback fades in (rad)
+# The plant exactly as the env integrates it (read from the env, so the two stay in step).
+_ENV = gym.make("rlcourse/PendulumSwingUp-v0").unwrapped
+G = _ENV.g  # θ̈ = G·sin θ + u (eq. 4.11 with m = l = 1, c = I = 0)
+DT, SUBSTEPS, HORIZON = _ENV.dt, _ENV.substeps, 400
+U_MAX = _ENV.max_torque
+FEEDBACK_FROM = 200  # step from which the LQR feedback is added (10 s)
 K = pendulum_lqr_gain()  # ≈ [42.9, 13.6]
 
 
@@ -46,20 +48,21 @@ def _wrap(theta: float) -> float:
     return (theta + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _gate(theta_w: float) -> tuple[float, float]:
-    """g(θ) = σ((0.5 − |θ|)/0.05) and dg/dθ (θ already wrapped)."""
-    z = (GATE_ANGLE - abs(theta_w)) / GATE_WIDTH
-    g = 1.0 / (1.0 + math.exp(-z)) if z > -50 else 0.0
-    return g, -g * (1.0 - g) / GATE_WIDTH * math.copysign(1.0, theta_w)
+def _gate(theta_w: float, t: int) -> tuple[float, float]:
+    """Weight g of the LQR feedback at step ``t`` and dg/dθ: off while swinging up, on from
+    ``FEEDBACK_FROM`` (the pendulum is balanced by then)."""
+    return (1.0 if t >= FEEDBACK_FROM else 0.0), 0.0
 
 
-def _control(v: float, theta: float, omega: float) -> tuple[float, float, float, float]:
-    """u = clip(v − g(θ)·K·x) and its partial derivatives ∂u/∂v, ∂u/∂θ, ∂u/∂θ̇."""
+def _control(
+    v: float, theta: float, omega: float, t: int
+) -> tuple[float, float, float, float]:
+    """u = clip(v − g·K·x) and its partial derivatives ∂u/∂v, ∂u/∂θ, ∂u/∂θ̇."""
     theta_w = _wrap(theta)
-    g, dg = _gate(theta_w)
+    g, dg = _gate(theta_w, t)
     feedback = -(K[0] * theta_w + K[1] * omega)  # LQR: −K·x
     u = v + g * feedback
-    if abs(u) >= U_MAX:
+    if abs(u) > U_MAX:
         return math.copysign(U_MAX, u), 0.0, 0.0, 0.0  # saturated: no gradient through u
     return u, 1.0, dg * feedback - g * K[0], -g * K[1]
 
@@ -103,7 +106,7 @@ def episode_return(v: np.ndarray, with_gradient: bool = True) -> tuple[float, np
     total = 0.0
     saved = []
     for t in range(len(v)):
-        u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega)
+        u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega, t)
         theta, omega, jac = _step(theta, omega, u)
         theta_w = _wrap(theta)
         total -= theta_w**2 + 0.1 * omega**2 + 0.001 * u**2  # eq. 4.12 on the new state
@@ -134,7 +137,8 @@ class GatedSequencePolicy:
 
     def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
         theta = math.atan2(float(obs[0]), float(obs[1]))
-        u, *_ = _control(float(self.v[min(self.t, len(self.v) - 1)]), theta, float(obs[2]))
+        t = min(self.t, len(self.v) - 1)
+        u, *_ = _control(float(self.v[t]), theta, float(obs[2]), t)
         self.t += 1
         return np.array([u], dtype=np.float32)
 
@@ -148,7 +152,7 @@ def controller_guess(energy_gain: float) -> np.ndarray:
     for t in range(HORIZON):
         u = float(controller.act(obs)[0])
         theta = math.atan2(float(obs[0]), float(obs[1]))
-        g, _ = _gate(_wrap(theta))
+        g, _ = _gate(_wrap(theta), t)
         v[t] = np.clip(u + g * (K[0] * _wrap(theta) + K[1] * float(obs[2])), -U_MAX, U_MAX)
         obs, *_ = env.step(np.array([u], dtype=np.float32))
     return v

@@ -25,6 +25,36 @@ ALLOWED = {
 }
 
 
+SECTIONS = (
+    "## Description",
+    "## Action Space",
+    "## Observation Space",
+    "## Rewards",
+    "## Starting State",
+    "## Episode End",
+    "## Transition Dynamics",
+    "## Arguments",
+    "## Version History",
+)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_env_classes_document_the_gymnasium_sections(env_id):
+    doc = type(gym.make(env_id).unwrapped).__doc__
+    missing = [section for section in SECTIONS if section not in doc]
+    assert not missing
+
+
+def test_env_classes_are_importable_from_the_package():
+    from rlcourse.envs import AdaptiveCruiseControlEnv, PendulumSwingUpEnv, VacuumRoomEnv
+
+    assert gym.make("rlcourse/PendulumSwingUp-v0").unwrapped.__class__ is PendulumSwingUpEnv
+    assert AdaptiveCruiseControlEnv.__name__ == "AdaptiveCruiseControlEnv"
+    assert VacuumRoomEnv.__name__ == "VacuumRoomEnv"
+    with pytest.raises(AttributeError):
+        rlcourse.envs.NoSuchEnv  # noqa: B018
+
+
 def test_all_four_ids_are_registered():
     assert set(ENV_IDS) == set(ALLOWED)
     for env_id in ENV_IDS:

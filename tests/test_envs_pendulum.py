@@ -23,13 +23,18 @@ def _wrap(theta: float) -> float:
     return math.atan2(math.sin(theta), math.cos(theta))
 
 
-def _energy_pumping_torques(env: PendulumSwingUpEnv, steps: int = 400) -> list[float]:
-    """Bang-bang swing-up: push along θ̇ while the energy is below the upright energy."""
+def _swing_up_torques(env: PendulumSwingUpEnv, spin: bool, steps: int = 400) -> list[float]:
+    """Bang-bang swing-up: push along θ̇ while the energy is below the upright energy.
+
+    With ``spin`` it never stops pushing, so the pendulum spins ever faster (~33 rad/s at
+    the end): a hard case for a fixed-step integrator.
+    """
     env.reset()
     torques = []
     for _ in range(steps):
         energy = 0.5 * env.theta_dot**2 + G * math.cos(env.theta)  # m = l = 1, θ = 0 upright
-        u = (2.0 if env.theta_dot >= 0 else -2.0) if energy < G else -2.0
+        push = 2.0 if env.theta_dot >= 0 else -2.0
+        u = push if (spin or energy < G) else -2.0
         env.step(np.array([u], dtype=np.float32))
         torques.append(u)
     return torques
@@ -55,9 +60,10 @@ def test_observation_is_sin_cos_theta_dot():
     assert info == {"theta": pytest.approx(0.3), "theta_dot": -1.2, "torque": 0.0}
 
 
-def test_rk4_matches_high_accuracy_ode_solution_over_a_swing_up_episode():
+@pytest.mark.parametrize("spin", [False, True])
+def test_rk4_matches_high_accuracy_ode_solution_over_a_swing_up_episode(spin):
     env = PendulumSwingUpEnv()
-    torques = _energy_pumping_torques(env)
+    torques = _swing_up_torques(env, spin)
     assert max(abs(t) for t in torques) == 2.0 and len(set(torques)) == 2  # bang-bang
 
     env.reset()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -18,7 +18,9 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from rlcourse.agents.networks import soft_update
+from rlcourse.agents.base import BaseAgent, PolicyNetwork
+from rlcourse.agents.networks import ScalingLayer, mlp, seeded, soft_update
+from rlcourse.buffers import ReplayBuffer
 from rlcourse.exploration import GaussianNoise, OrnsteinUhlenbeckNoise, ou_noise_step
 
 __all__ = [
@@ -27,7 +29,7 @@ __all__ = [
     "actor_loss",
     "DDPGConfig",
     "DDPG_PRESETS",
-    "Actor",
+    "make_actor",
     "Critic",
     "DDPGAgent",
 ]
@@ -85,7 +87,7 @@ class DDPGConfig:
     weight_decay: float = 0.0
     """L2 regularisation factor of both optimisers (MATLAB's default: 1e-4)."""
     grad_clip: float | None = None
-    """Clip each network's gradient L2 norm to this (MATLAB's GradientThreshold 1); None: off."""
+    """Clip each network's gradient L2 norm to this (MATLAB's GradientThreshold: 1); None: off."""
     gamma: float = 0.99
     """Discount factor γ of eq. 4.6."""
     tau: float = 5e-3
@@ -97,9 +99,9 @@ class DDPGConfig:
     learning_starts: int = 1_000
     """Warm-up: uniformly random actions and no learning for this many steps (MATLAB: 0)."""
     gradient_steps: int = 1
-    """Gradient updates (critic, actor, targets) per environment step (MATLAB: 1)."""
+    """Gradient updates (critic, actor, both targets) per environment step (MATLAB: 1)."""
     noise: str = "gaussian"
-    """Exploration noise model: "gaussian" or "ou" (Ornstein-Uhlenbeck, MATLAB's default)."""
+    """Exploration noise model: "gaussian" or "ou" (Ornstein-Uhlenbeck, MATLAB's)."""
     noise_std: float = 0.3
     """Standard deviation σ of the noise, in action units (MATLAB: 0.6)."""
     noise_std_min: float = 0.0
@@ -107,13 +109,13 @@ class DDPGConfig:
     noise_std_decay: float = 0.0
     """Per-step decay rate: σ ← max(σ·(1 − decay), σ_min) (MATLAB: 1e-5)."""
     ou_theta: float = 0.15
-    """Mean-attraction constant of the OU process."""
+    """Mean-attraction constant of the OU process (MATLAB's default 0.15)."""
     sample_time: float = 0.05
-    """Sample time dt of the OU process, the environment's step (s)."""
+    """Sample time dt of the OU process: the environment's step in seconds."""
     obs_scale: tuple[float, ...] | None = None
-    """Observations are multiplied by this inside both networks (None: 1); e.g. 1/8 for θ̇."""
+    """Observations are multiplied by this inside both networks (None: by 1); θ̇/8, say."""
     reward_scale: float = 1.0
-    """Rewards are multiplied by this before eq. 4.6; q0() divides it out again."""
+    """Rewards are multiplied by this before eq. 4.6; ``q0`` divides it out again."""
 
     def __post_init__(self) -> None:
         if self.noise not in ("gaussian", "ou"):
@@ -127,7 +129,7 @@ class DDPGConfig:
             self.obs_scale = tuple(float(v) for v in self.obs_scale)
 
 
-_MATLAB = dict(  # fmt: skip
+_MATLAB: dict[str, Any] = dict(  # MATLAB's options, matlab-reference.md §3-4
     actor_lr=1e-4,
     critic_lr=1e-3,
     weight_decay=1e-4,
@@ -155,105 +157,39 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
 }
 
 
-def _mlp(sizes: list[int]) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i in range(len(sizes) - 1):
-        layers += [nn.Linear(sizes[i], sizes[i + 1]), nn.ReLU()]
-    return nn.Sequential(*layers[:-1])  # no ReLU after the output layer
+def make_actor(
+    obs_scale: np.ndarray, hidden: tuple[int, ...], low: np.ndarray, high: np.ndarray
+) -> nn.Sequential:
+    """π(S; θ): obs (B, n_obs) → scale obs → MLP → tanh → scaling to [low, high] → (B, n_act).
 
-
-class Actor(nn.Module):
-    """π(S; θ): obs (B, n_obs) → action (B, n_act) = tanh(·)·scale + bias, inside [low, high]."""
-
-    def __init__(
-        self,
-        n_obs: int,
-        low: np.ndarray,
-        high: np.ndarray,
-        hidden: tuple[int, ...],
-        obs_scale: np.ndarray,
-    ) -> None:
-        super().__init__()
-        self.net = _mlp([n_obs, *hidden, len(low)])
-        self.register_buffer("obs_scale", torch.as_tensor(obs_scale, dtype=torch.float32))
-        # asymmetric bounds, e.g. ACC [-3, 2]: scale 2.5, bias -0.5 (MATLAB's scalingLayer)
-        self.register_buffer("action_scale", torch.as_tensor((high - low) / 2, dtype=torch.float32))
-        self.register_buffer("action_bias", torch.as_tensor((high + low) / 2, dtype=torch.float32))
-
-    def forward(self, obs: Tensor) -> Tensor:
-        return torch.tanh(self.net(obs * self.obs_scale)) * self.action_scale + self.action_bias
+    One ``nn.Sequential``, so ``rlcourse.deploy`` can export it layer by layer.
+    """
+    return nn.Sequential(
+        ScalingLayer(torch.as_tensor(obs_scale)),  # observation normalisation
+        *mlp([len(obs_scale), *hidden, len(low)]),
+        nn.Tanh(),
+        ScalingLayer.from_bounds(low, high),  # asymmetric bounds, ACC [-3, 2]: 2.5·x − 0.5
+    )
 
 
 class Critic(nn.Module):
-    """Q(S, A; φ): obs (B, n_obs), action (B, n_act) → (B, 1), the action rescaled to [-1, 1]."""
+    """Q(S, A; φ): obs (B, n_obs), action (B, n_act) → (B, 1), inputs scaled to about ±1."""
 
     def __init__(
-        self,
-        n_obs: int,
-        low: np.ndarray,
-        high: np.ndarray,
-        hidden: tuple[int, ...],
-        obs_scale: np.ndarray,
+        self, obs_scale: np.ndarray, hidden: tuple[int, ...], low: np.ndarray, high: np.ndarray
     ) -> None:
         super().__init__()
-        self.net = _mlp([n_obs + len(low), *hidden, 1])
-        self.register_buffer("obs_scale", torch.as_tensor(obs_scale, dtype=torch.float32))
-        self.register_buffer("action_scale", torch.as_tensor((high - low) / 2, dtype=torch.float32))
-        self.register_buffer("action_bias", torch.as_tensor((high + low) / 2, dtype=torch.float32))
+        self.obs_scaling = ScalingLayer(torch.as_tensor(obs_scale))
+        self.action_scaling = ScalingLayer(
+            torch.as_tensor(2 / (high - low)), -(high + low) / (high - low)
+        )
+        self.net = mlp([len(obs_scale) + len(low), *hidden, 1])
 
     def forward(self, obs: Tensor, action: Tensor) -> Tensor:
-        a = (action - self.action_bias) / self.action_scale
-        return self.net(torch.cat([obs * self.obs_scale, a], dim=-1))
+        return self.net(torch.cat([self.obs_scaling(obs), self.action_scaling(action)], dim=-1))
 
 
-class _ReplayBuffer:
-    """Circular experience buffer (stand-in until rlcourse.buffers exists)."""
-
-    def __init__(self, capacity: int, n_obs: int, n_act: int) -> None:
-        self.capacity, self.pos, self.full = capacity, 0, False
-        self.obs = np.zeros((capacity, n_obs), np.float32)
-        self.next_obs = np.zeros((capacity, n_obs), np.float32)
-        self.actions = np.zeros((capacity, n_act), np.float32)
-        self.rewards = np.zeros(capacity, np.float32)
-        self.terminated = np.zeros(capacity, np.float32)
-
-    def __len__(self) -> int:
-        return self.capacity if self.full else self.pos
-
-    def add(self, obs, action, reward, next_obs, terminated) -> None:  # noqa: ANN001
-        i = self.pos
-        self.obs[i], self.actions[i], self.rewards[i] = obs, action, reward
-        self.next_obs[i], self.terminated[i] = next_obs, terminated
-        self.pos = (self.pos + 1) % self.capacity
-        self.full = self.full or self.pos == 0
-
-    def sample(self, batch_size: int, rng: np.random.Generator) -> tuple[Tensor, ...]:
-        idx = rng.integers(len(self), size=batch_size)  # uniform, with replacement (MATLAB)
-        return tuple(
-            torch.from_numpy(a[idx])
-            for a in (self.obs, self.actions, self.rewards, self.next_obs, self.terminated)
-        )
-
-    def state_dict(self) -> dict[str, Any]:
-        n = len(self)
-        return {
-            "pos": self.pos,
-            "full": self.full,
-            "obs": self.obs[:n].copy(),
-            "actions": self.actions[:n].copy(),
-            "rewards": self.rewards[:n].copy(),
-            "next_obs": self.next_obs[:n].copy(),
-            "terminated": self.terminated[:n].copy(),
-        }
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        n = len(state["rewards"])
-        for k in ("obs", "actions", "rewards", "next_obs", "terminated"):
-            getattr(self, k)[:n] = state[k]
-        self.pos, self.full = int(state["pos"]), bool(state["full"])
-
-
-class DDPGAgent:
+class DDPGAgent(BaseAgent):
     """DDPG (lecture 4.5): actor π(S;θ), critic Q(S,A;φ), their target copies and a buffer.
 
     Parameters
@@ -282,30 +218,27 @@ class DDPGAgent:
         soft_update_fn: Callable[..., None] = soft_update,
         noise_step_fn: Callable[..., np.ndarray] = ou_noise_step,
     ) -> None:
-        if not isinstance(action_space, gym.spaces.Box) or len(action_space.shape) != 1:
-            raise TypeError(f"DDPG needs a flat Box action space, got {action_space}")
-        if not isinstance(observation_space, gym.spaces.Box) or len(observation_space.shape) != 1:
-            raise TypeError(f"DDPG needs a flat Box observation space, got {observation_space}")
+        for name, space in (("observation", observation_space), ("action", action_space)):
+            if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+                raise TypeError(f"DDPG needs a flat Box {name} space, got {space}")
+        super().__init__(observation_space, action_space, seed=seed)
         self.config = cfg = copy.deepcopy(config) if config is not None else DDPGConfig()
-        self.observation_space, self.action_space, self.seed = observation_space, action_space, seed
-        self.td_target_fn, self.critic_loss_fn, self.actor_loss_fn = (
-            td_target_fn,
-            critic_loss_fn,
-            actor_loss_fn,
-        )
-        self.soft_update_fn = soft_update_fn
+        self.td_target_fn, self.critic_loss_fn = td_target_fn, critic_loss_fn
+        self.actor_loss_fn, self.soft_update_fn = actor_loss_fn, soft_update_fn
+        self.noise_step_fn = noise_step_fn
         n_obs, n_act = observation_space.shape[0], action_space.shape[0]
-        self.low = action_space.low.astype(np.float64)
-        self.high = action_space.high.astype(np.float64)
-        if not (np.all(np.isfinite(self.low)) and np.all(np.isfinite(self.high))):
+        self.low, self.high = (
+            action_space.low.astype(np.float64),
+            action_space.high.astype(np.float64),
+        )
+        if not (np.isfinite(self.low).all() and np.isfinite(self.high).all()):
             raise ValueError("DDPG needs finite action bounds to scale its tanh output")
         obs_scale = np.ones(n_obs) if cfg.obs_scale is None else np.asarray(cfg.obs_scale)
         if obs_scale.shape != (n_obs,):
             raise ValueError(f"obs_scale has {obs_scale.size} entries, expected {n_obs}")
-        with torch.random.fork_rng():  # seeded initialisation, global torch RNG untouched
-            torch.manual_seed(seed)
-            self.actor = Actor(n_obs, self.low, self.high, cfg.actor_hidden, obs_scale)
-            self.critic = Critic(n_obs, self.low, self.high, cfg.critic_hidden, obs_scale)
+        with seeded(seed):  # same seed, same initial weights
+            self.actor = make_actor(obs_scale, cfg.actor_hidden, self.low, self.high)
+            self.critic = Critic(obs_scale, cfg.critic_hidden, self.low, self.high)
         self.actor_target = copy.deepcopy(self.actor)  # θ_t = θ
         self.critic_target = copy.deepcopy(self.critic)  # φ_t = φ
         self.actor_optimizer = torch.optim.Adam(
@@ -314,33 +247,33 @@ class DDPGAgent:
         self.critic_optimizer = torch.optim.Adam(
             self.critic.parameters(), lr=cfg.critic_lr, weight_decay=cfg.weight_decay
         )
-        self.rng = np.random.default_rng(seed)
-        self.buffer = _ReplayBuffer(cfg.buffer_size, n_obs, n_act)
+        self.buffer = ReplayBuffer(cfg.buffer_size, (n_obs,), (n_act,))
+        self.noise = self._make_noise()
+        self.total_steps = 0  # environment steps observed
+        self.updates = 0  # gradient steps taken
+
+    def _make_noise(self) -> OrnsteinUhlenbeckNoise | GaussianNoise:
+        cfg, n_act = self.config, self.action_space.shape[0]
+        kwargs = dict(sigma_min=cfg.noise_std_min, sigma_decay=cfg.noise_std_decay, rng=self.rng)
         if cfg.noise == "ou":
-            self.noise: OrnsteinUhlenbeckNoise | GaussianNoise = OrnsteinUhlenbeckNoise(
+            return OrnsteinUhlenbeckNoise(
                 n_act,
                 cfg.noise_std,
                 theta=cfg.ou_theta,
                 dt=cfg.sample_time,
-                sigma_min=cfg.noise_std_min,
-                sigma_decay=cfg.noise_std_decay,
-                rng=self.rng,
-                step_fn=noise_step_fn,
+                step_fn=self.noise_step_fn,
+                **kwargs,
             )
-        else:
-            self.noise = GaussianNoise(
-                n_act,
-                cfg.noise_std,
-                sigma_min=cfg.noise_std_min,
-                sigma_decay=cfg.noise_std_decay,
-                rng=self.rng,
-            )
-        self.total_steps = 0  # environment steps observed
-        self.updates = 0  # gradient steps taken
+        return GaussianNoise(n_act, cfg.noise_std, **kwargs)
+
+    def seed(self, seed: int) -> None:
+        """Restart the random stream of noise, warm-up actions and sampling from ``seed``."""
+        super().seed(seed)
+        self.noise.rng = self.rng
 
     # -- acting ---------------------------------------------------------------------------
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
-        """A = π(S; θ) + N clipped to the bounds when exploring, else π(S; θ). float32 (n_act,)."""
+        """A = π(S; θ) + N clipped to the bounds when exploring, else π(S; θ); float32 (n_act,)."""
         if explore and self.total_steps < self.config.learning_starts:
             return self.rng.uniform(self.low, self.high).astype(np.float32)  # warm-up
         with torch.no_grad():
@@ -350,7 +283,7 @@ class DDPGAgent:
         return np.clip(a, self.low, self.high).astype(np.float32)
 
     def q0(self, obs: np.ndarray) -> float:
-        """Q(S, π(S)) for ``obs`` in reward units (MATLAB's "Episode Q0")."""
+        """Q(S, π(S)) for ``obs``, in reward units (MATLAB's "Episode Q0")."""
         with torch.no_grad():
             s = torch.as_tensor(obs, dtype=torch.float32).reshape(1, -1)
             return float(self.critic(s, self.actor(s))) / self.config.reward_scale
@@ -359,9 +292,9 @@ class DDPGAgent:
         """Restart the noise process at its mean (σ keeps decaying across episodes)."""
         self.noise.reset()
 
-    def end_episode(self) -> dict[str, float]:
-        """DDPG learns every step, not at episode ends."""
-        return {}
+    def policy_network(self) -> PolicyNetwork:
+        """The actor, obs → action with its scalings inside, for ``rlcourse.deploy``."""
+        return PolicyNetwork(self.actor, "deterministic")
 
     # -- learning -------------------------------------------------------------------------
     def observe(
@@ -373,9 +306,9 @@ class DDPGAgent:
         terminated: bool,
         truncated: bool,
     ) -> dict[str, float]:
-        """Store (S, A, R, S', terminated) and take ``gradient_steps`` updates once warmed up.
+        """Store (S, A, R, S', terminated); once warmed up, take ``gradient_steps`` updates.
 
-        Only ``terminated`` stops bootstrapping; a truncated (time-limit) S' still bootstraps.
+        Only ``terminated`` stops the bootstrap; a truncated (time-limit) S' still bootstraps.
         """
         self.buffer.add(obs, action, reward, next_obs, terminated)
         self.total_steps += 1
@@ -412,47 +345,40 @@ class DDPGAgent:
         self.soft_update_fn(self.critic_target, self.critic, cfg.tau)  # eq. 4.9
         self.soft_update_fn(self.actor_target, self.actor, cfg.tau)  # eq. 4.10
         self.updates += 1
-        loss_q, loss_pi = float(loss_q.detach()), float(loss_pi.detach())
-        if not (np.isfinite(loss_q) and np.isfinite(loss_pi)):
-            raise FloatingPointError(f"DDPG diverged: critic loss {loss_q}, actor loss {loss_pi}")
-        return {"critic_loss": loss_q, "actor_loss": loss_pi}
+        return {"critic_loss": float(loss_q.detach()), "actor_loss": float(loss_pi.detach())}
 
     def _clip(self, net: nn.Module) -> None:
         if self.config.grad_clip is not None:
             nn.utils.clip_grad_norm_(net.parameters(), self.config.grad_clip)
 
     # -- checkpoints ----------------------------------------------------------------------
-    _NETS = (
-        "actor",
-        "critic",
-        "actor_target",
-        "critic_target",
-        "actor_optimizer",
-        "critic_optimizer",
-    )
+    _MODULES = ("actor", "critic", "actor_target", "critic_target")
+    _OPTIMIZERS = ("actor_optimizer", "critic_optimizer")
 
-    def state_dict(self, include_buffer: bool = True) -> dict[str, Any]:
-        """Everything needed to act and to resume training identically."""
-        state: dict[str, Any] = {name: getattr(self, name).state_dict() for name in self._NETS}
-        state.update(
-            config=asdict(self.config),
-            total_steps=self.total_steps,
-            updates=self.updates,
-            rng=self.rng.bit_generator.state,
-            noise={"x": getattr(self.noise, "x", None), "sigma": self.noise.sigma},
-        )
-        if include_buffer:
-            state["buffer"] = self.buffer.state_dict()
+    def state_dict(self) -> dict[str, Any]:
+        """Weights, optimisers, noise, step counts, random state and (key "buffer") the buffer."""
+        state: dict[str, Any] = {
+            k: getattr(self, k).state_dict() for k in self._MODULES + self._OPTIMIZERS
+        }
+        state["noise"] = {
+            "x": torch.as_tensor(getattr(self.noise, "x", np.zeros(0))),
+            "sigma": torch.as_tensor(self.noise.sigma),
+        }
+        state["counters"] = {"total_steps": self.total_steps, "updates": self.updates}
+        state["rng"] = self._rng_state()
+        state["buffer"] = self.buffer.state_dict()
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore a ``state_dict()``; the config must describe the same networks."""
-        for name in self._NETS:
-            getattr(self, name).load_state_dict(state[name])
-        self.total_steps, self.updates = int(state["total_steps"]), int(state["updates"])
-        self.rng.bit_generator.state = state["rng"]
-        if state["noise"]["x"] is not None and hasattr(self.noise, "x"):
-            self.noise.x = np.array(state["noise"]["x"], dtype=np.float64)
-        self.noise.sigma = np.array(state["noise"]["sigma"], dtype=np.float64)
+        """Restore a ``state_dict()`` (with or without its buffer); same networks required."""
+        for k in self._MODULES + self._OPTIMIZERS:
+            getattr(self, k).load_state_dict(state[k])
+        self._load_rng_state(state["rng"])
+        self.noise = self._make_noise()
+        if hasattr(self.noise, "x"):
+            self.noise.x = state["noise"]["x"].numpy().astype(np.float64)
+        self.noise.sigma = state["noise"]["sigma"].numpy().astype(np.float64)
+        self.total_steps = int(state["counters"]["total_steps"])
+        self.updates = int(state["counters"]["updates"])
         if "buffer" in state:
             self.buffer.load_state_dict(state["buffer"])

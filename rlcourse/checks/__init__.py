@@ -1,10 +1,108 @@
 """The autograder: one check per exercise, with feedback that points at the mistake.
 
 ``check_<name>(fn)`` prints one line when ``fn`` is right and raises an ``AssertionError``
-naming the symptom, the input, expected and got values and a hint when it is wrong.
+naming the symptom, the input, the expected and the got value and a hint tied to the
+lecture's equation when it is wrong. Student code is only ever called through
+:mod:`rlcourse.checks.sandbox`.
+
+>>> from rlcourse.checks import check_decay_epsilon
+>>> check_decay_epsilon(lambda eps, r, eps_min: max(eps * (1 - r), eps_min))
+✓ Exercise 2.1 decay_epsilon: all 6 cases pass
 """
 
 from __future__ import annotations
 
-from rlcourse.checks.registry import EXERCISES, NOTEBOOKS, ExerciseInfo
+import contextlib
+import io
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from rlcourse.checks.acc import *  # noqa: F403
 from rlcourse.checks.concepts import *  # noqa: F403
+from rlcourse.checks.ddpg import *  # noqa: F403
+from rlcourse.checks.dqn import *  # noqa: F403
+from rlcourse.checks.pendulum import *  # noqa: F403
+from rlcourse.checks.registry import EXERCISES, NOTEBOOKS, ExerciseInfo
+
+__all__ = [
+    "EXERCISES",
+    "NOTEBOOKS",
+    "ExerciseInfo",
+    "run_check",
+    "solution_or_reference",
+    "summary",
+]
+__all__ += [f"check_{name}" for name in EXERCISES]
+
+
+def _ordered() -> None:
+    """Keep EXERCISES in notebook order, then exercise number (the contract's order)."""
+
+    def key(info: ExerciseInfo) -> tuple[int, int]:
+        return NOTEBOOKS.index(info.notebook), int(info.number.split(".")[1])
+
+    items = sorted(EXERCISES.values(), key=key)
+    EXERCISES.clear()
+    EXERCISES.update((info.name, info) for info in items)
+
+
+_ordered()
+
+
+def run_check(name: str, fn: Any) -> tuple[str, str]:
+    """Run one check quietly: ``("pass", success line)``, ``("fail", first line of the
+    message)`` or ``("not started", ...)`` when the function still raises NotImplementedError."""
+    info = EXERCISES[name]
+    out = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out):
+            info.check(fn)
+    except AssertionError as exc:
+        first = str(exc).splitlines()[0] if str(exc) else "failed"
+        status = "not started" if "not implemented yet" in first else "fail"
+        return status, first
+    return "pass", out.getvalue().strip()
+
+
+def solution_or_reference(name: str, fn: Any) -> Callable[..., Any]:
+    """``fn`` when it passes its check, else the reference implementation (with one line saying
+    so), so the rest of a notebook runs while an exercise is unfinished."""
+    if name not in EXERCISES:
+        raise KeyError(f"unknown exercise {name!r}; known: {', '.join(EXERCISES)}")
+    info = EXERCISES[name]
+    status, _ = run_check(name, fn)
+    if status == "pass":
+        return fn
+    print(
+        f"Exercise {info.number} {name} does not pass its check yet — using the reference "
+        "implementation so the rest of this notebook runs."
+    )
+    return info.reference
+
+
+def summary(namespace: Mapping[str, Any], notebook: str = "02_dqn") -> dict[str, str]:
+    """Print a small table of ``notebook``'s exercises (pass / fail / not started), using the
+    functions found in ``namespace`` (e.g. ``globals()``); return name → status."""
+    if notebook not in NOTEBOOKS:
+        raise ValueError(f"unknown notebook {notebook!r}; expected one of {', '.join(NOTEBOOKS)}")
+    rows = [info for info in EXERCISES.values() if info.notebook == notebook]
+    statuses: dict[str, str] = {}
+    marks = {"pass": "✓ pass", "fail": "✗ fail", "not started": "· not started"}
+    width = max(len(info.name) for info in rows)
+    print(f"{notebook}: exercises")
+    for info in rows:
+        fn = namespace.get(info.name)
+        if fn is None:
+            status, detail = "not started", f"no function named {info.name} found"
+        else:
+            status, detail = run_check(info.name, fn)
+        statuses[info.name] = status
+        why = ""
+        if status != "pass":
+            why = "  " + detail.split(": ", 1)[-1][:70]
+        print(f"  {info.number:<4} {info.name:<{width}}  {marks[status]:<14}{why}".rstrip())
+    passed = sum(s == "pass" for s in statuses.values())
+    points = sum(info.points for info in rows if statuses[info.name] == "pass")
+    total = sum(info.points for info in rows)
+    print(f"  {passed} of {len(rows)} exercises pass ({points}/{total} points)")
+    return statuses

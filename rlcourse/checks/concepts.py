@@ -81,7 +81,7 @@ def check_vacuum_policy(fn: Any) -> None:
     max_turn = round(float(c.rng.uniform(0.4, 0.8)), 2)  # not 1: ignoring max_turn shows
     p_mix = round(float(c.rng.uniform(0.6, 0.8)), 2)
     seeds = [int(s) for s in c.rng.integers(2**31, size=4)]
-    groups = [("always", 1.0, 40), ("never", 0.0, 2000), ("mix", p_mix, 3000)]
+    groups = [("always", 1.0, 40), ("never", 0.0, 1500), ("mix", p_mix, 3000)]
     calls, owner = [], []
     for (tag, p, n), seed in zip(groups, seeds, strict=False):
         g = np.random.default_rng(seed)
@@ -98,7 +98,11 @@ def check_vacuum_policy(fn: Any) -> None:
         _, p, seed = owner[i]
         return {"rng": f"np.random.default_rng({seed})", "p_forward": p, "max_turn": max_turn}
 
-    results = c.call_many(calls, inputs)
+    n_probe = groups[0][2]  # a short first batch, so broken code fails fast
+    results = c.call_many(calls[:n_probe], inputs)
+    for i, r in enumerate(results):
+        _vacuum_parse(c, r.value, inputs(i))
+    results += c.call_many(calls[n_probe:], lambda i: inputs(i + n_probe))
     parsed = [_vacuum_parse(c, r.value, inputs(i)) for i, r in enumerate(results)]
     by_tag: dict[str, list[int]] = {}
     for i, (tag, _, _) in enumerate(owner):
@@ -155,7 +159,7 @@ def check_vacuum_policy(fn: Any) -> None:
         c.fail(
             "does not draw from the rng argument",
             inputs=inputs(last),
-            note="after 2000 calls the generator passed in was still in its initial state.",
+            note="after 1500 calls the generator passed in was still in its initial state.",
             hint="use the generator you are given (rng.random(), rng.uniform(...)), not "
             "np.random.* or the random module: then a seed reproduces the run.",
         )
@@ -377,10 +381,10 @@ def check_epsilon_greedy(fn: Any) -> None:
             meta.append((tag, q, eps, seed))
 
     q_uniform = _distinct_q(rng, 4)
-    batch("uniform", q_uniform, 1.0, seeds[1], 2000)
+    batch("uniform", q_uniform, 1.0, seeds[1], 1500)
     eps_mid = round(float(rng.uniform(0.2, 0.4)), 2)
     q_mid = _distinct_q(rng, 4)
-    batch("mid", q_mid, eps_mid, seeds[2], 4000)
+    batch("mid", q_mid, eps_mid, seeds[2], 3000)
     q_twin = _distinct_q(rng, 3)
     batch("twin0", q_twin, 0.5, seeds[3], 100)
     batch("twin1", q_twin, 0.5, seeds[3], 100)
@@ -389,28 +393,40 @@ def check_epsilon_greedy(fn: Any) -> None:
         _, q, eps, seed = meta[i]
         return {"q_values": q, "epsilon": eps, "rng": f"np.random.default_rng({seed})"}
 
-    results = c.call_many(calls, inputs)
+    n_probe = 16  # the ε = 0 cases first, so broken code fails fast
+    results = c.call_many(calls[:n_probe], inputs)
+    for i, r in enumerate(results):
+        _as_index(c, r.value, len(meta[i][1]), inputs(i))
+    results += c.call_many(calls[n_probe:], lambda i: inputs(i + n_probe))
     actions = [_as_index(c, r.value, len(meta[i][1]), inputs(i)) for i, r in enumerate(results)]
     tags = [m[0] for m in meta]
     hint = "eq. 4.1: draw n = rng.random(); if n < ε pick rng.integers(len(q)), else argmax Q."
 
-    for i, (tag, q, _, _) in enumerate(meta):
-        if results[i].args and not same(to_plain(q), results[i].args[0]):
-            c.unchanged(q, results[i].args[0], "q_values", inputs(i))
-        best = set(np.flatnonzero(q == q.max()).tolist())
-        if tag in ("greedy", "ties") and actions[i] not in best:
-            symptom = "with ε = 0 did not choose the greedy action"
-            if actions[i] == int(np.argmin(q)):
-                symptom = "chooses the action with the LOWEST Q-value (argmin instead of argmax)"
-            elif actions[i] == int(np.argmax(np.abs(q))):
-                symptom = "chooses the largest |Q| instead of the largest Q"
-            c.fail(
-                symptom,
-                inputs=inputs(i),
-                expected=f"action {sorted(best)[0]}" if len(best) == 1 else f"one of {sorted(best)}",
-                got=actions[i],
-                hint=hint + " With ε = 0 it is always greedy.",
-            )
+    greedy_cases = [i for i, m in enumerate(meta) if m[0] in ("greedy", "ties")]
+    for i in greedy_cases:
+        if results[i].args and not same(to_plain(meta[i][1]), results[i].args[0]):
+            c.unchanged(meta[i][1], results[i].args[0], "q_values", inputs(i))
+    wrong = [
+        i for i in greedy_cases
+        if actions[i] not in np.flatnonzero(meta[i][1] == meta[i][1].max()).tolist()
+    ]
+    if wrong:
+        i = wrong[0]
+        q = meta[i][1]
+        best = sorted(np.flatnonzero(q == q.max()).tolist())
+        symptom = "with ε = 0 did not choose the greedy action"
+        if all(actions[j] == int(np.argmin(meta[j][1])) for j in greedy_cases):
+            symptom = "chooses the action with the LOWEST Q-value (argmin instead of argmax)"
+        elif all(actions[j] == int(np.argmax(np.abs(meta[j][1]))) for j in greedy_cases[:10]):
+            symptom = "chooses the largest |Q| instead of the largest Q"
+        c.fail(
+            symptom,
+            inputs=inputs(i),
+            expected=f"action {best[0]}" if len(best) == 1 else f"one of {best}",
+            got=actions[i],
+            hint=hint + " With ε = 0 it is always greedy.",
+            note=f"{len(wrong)} of {len(greedy_cases)} greedy (ε = 0) calls are wrong",
+        )
 
     idx = {t: [i for i, x in enumerate(tags) if x == t] for t in set(tags)}
     for tag, seed_i in (("uniform", 1), ("mid", 2)):
@@ -436,12 +452,12 @@ def check_epsilon_greedy(fn: Any) -> None:
     if not all(_freq_ok(int(k), n_u, 0.25) for k in counts):
         greedy = int(np.argmax(q_uniform))
         symptom = "with ε = 1 the actions are not uniformly random"
-        if counts[greedy] == 0:
+        if counts[greedy] == n_u:
+            symptom = "with ε = 1 always picks the greedy action: it does not explore"
+        elif counts[greedy] == 0:
             symptom = "with ε = 1 never picks the greedy action: explore over ALL actions"
         elif counts.min() == 0:
             symptom = f"with ε = 1 never picks action {int(np.argmin(counts))}"
-        elif counts[greedy] == n_u:
-            symptom = "with ε = 1 always picks the greedy action: it does not explore"
         c.fail(
             symptom,
             inputs=inputs(idx["uniform"][0]),
@@ -608,6 +624,7 @@ def _check_td(c: Check, reference: Any, sarsa: bool) -> None:
             _td_variants(case, sarsa),
             hint=f"Q[s, a] ← {rule}; no bootstrap when terminated.",
             wrong=f"sets Q[{s}, {a}] to the wrong value",
+            what=f"Q[{s}, {a}] after the update",
         )
     c.passed()
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import textwrap
 import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -168,12 +169,19 @@ def _fmt_float(x: float) -> str:
     return text if ("." in text or "e" in text or "n" in text) else text + ".0"
 
 
-def _fmt_array(arr: np.ndarray) -> str:
+def _fmt_array(arr: np.ndarray, prefix: str = "") -> str:
+    pad = " " * len(prefix)
     if arr.dtype.kind == "f":
         return np.array2string(
-            arr, precision=6, floatmode="maxprec", separator=", ", threshold=60, max_line_width=88
+            arr,
+            precision=6,
+            floatmode="maxprec",
+            separator=", ",
+            threshold=60,
+            max_line_width=84,
+            prefix=pad,
         )
-    return np.array2string(arr, separator=", ", threshold=60, max_line_width=88)
+    return np.array2string(arr, separator=", ", threshold=60, max_line_width=84, prefix=pad)
 
 
 def fmt(value: Any) -> str:
@@ -183,11 +191,12 @@ def fmt(value: Any) -> str:
     if isinstance(value, bool | int | np.integer | np.bool_ | str) or value is None:
         return repr(value.item() if isinstance(value, np.generic) else value)
     if isinstance(value, np.ndarray):
-        return f"array({_fmt_array(value)}) {value.dtype} shape {value.shape}"
+        return f"array({_fmt_array(value, 'array(')}) {value.dtype} shape {value.shape}"
     if isinstance(value, TensorValue):
         flags = ", requires_grad" if value.requires_grad else ""
         dtype = value.dtype.replace("torch.", "")
-        return f"tensor({_fmt_array(value.array)}) {dtype} shape {value.shape}{flags}"
+        body = _fmt_array(value.array, "tensor(")
+        return f"tensor({body}) {dtype} shape {value.shape}{flags}"
     if isinstance(value, ModuleValue):
         shapes = ", ".join(f"{k} {tuple(v.shape)}" for k, v in value.params.items())
         return f"{value.type.rsplit('.', 1)[-1]}({shapes})"
@@ -212,8 +221,11 @@ def fmt(value: Any) -> str:
     return fmt(to_plain(value))
 
 
-def _block(label: str, text: str) -> list[str]:
-    lines = text.splitlines() or [""]
+def _block(label: str, text: str, wrap: bool = False) -> list[str]:
+    if wrap:
+        lines = textwrap.wrap(text, width=86) or [""]
+    else:
+        lines = text.splitlines() or [""]
     pad = " " * 12
     out = [f"  {label:<10}{lines[0]}"]
     out += [pad + line for line in lines[1:]]
@@ -292,8 +304,12 @@ class Check:
         lines = [f"{self.label}: {symptom}"]
         if inputs:
             width = max(len(k) for k in inputs)
-            text = "\n".join(f"{k:<{width}} = {_fmt_input(v)}" for k, v in inputs.items())
-            lines += _block("input", text)
+            rows = []
+            for k, v in inputs.items():
+                shown = _fmt_input(v).splitlines() or [""]
+                rows.append(f"{k:<{width}} = {shown[0]}")
+                rows += [" " * (width + 3) + more for more in shown[1:]]
+            lines += _block("input", "\n".join(rows))
         if show_expected and expected is not None:
             lines += _block("expected", expected if isinstance(expected, str) else fmt(expected))
         if show_got and got is not None:
@@ -301,7 +317,7 @@ class Check:
         if note:
             lines += _block("note", note)
         if hint:
-            lines += _block("hint", hint)
+            lines += _block("hint", hint, wrap=True)
         raise CheckFailure("\n".join(lines), symptom)
 
     def passed(self, detail: str | None = None) -> None:
@@ -326,14 +342,28 @@ class Check:
         calls: Sequence[tuple[tuple, dict] | tuple[tuple, dict, dict]],
         inputs_for: Callable[[int], Mapping[str, Any]] | None = None,
     ) -> list[CallResult]:
-        """Call the student's function on a batch; fail on the first exception or timeout."""
-        results = sandbox.call_many(self.fn, calls)
+        """Call the student's function on a batch; fail on the first exception or timeout
+        (the rest of the batch is skipped after the first one)."""
+        batch = [
+            (c[0], c[1], {**(c[2] if len(c) > 2 else {}), "stop_on_error": True}) for c in calls
+        ]
+        results = sandbox.call_many(self.fn, batch)
         for i, res in enumerate(results):
-            self.require_ok(res, inputs_for(i) if inputs_for else None)
+            if not res.ok:
+                self.require_ok(res, inputs_for(i) if inputs_for else None)
         return results
 
     def require_ok(self, res: CallResult, inputs: Mapping | None) -> None:
         """Fail with the student's exception or a timeout message when the call did not return."""
+        if res.skipped and not res.timed_out and res.error is None:
+            if "longer than" in res.skipped:
+                self.fail(
+                    f"is too slow: {res.skipped}",
+                    inputs=inputs,
+                    hint="one call should take well under a millisecond here; look for "
+                    "heavy work (printing, building big arrays or tensors) inside it.",
+                )
+            self.fail(f"could not be checked: {res.skipped}", inputs=inputs)
         if res.timed_out:
             limit = sandbox.default_timeout()
             self.fail(
@@ -376,17 +406,20 @@ class Check:
         rtol: float = RTOL,
         atol: float = ATOL,
         wrong: str = "returns the wrong value",
+        what: str = "",
     ) -> float:
-        """Fail unless the result converts to a number close to ``expected``."""
+        """Fail unless the result converts to a number close to ``expected``; ``what`` names the
+        quantity in the message (e.g. "Q[2, 1] after the update")."""
         x = self.number(value, inputs, expected=float(expected))
         if _close(x, expected, rtol, atol):
             return x
         v = match_variant(x, expected, variants, rtol, atol)
+        prefix = f"{what} = " if what else ""
         self.fail(
             v.symptom if v else wrong,
             inputs=inputs,
-            expected=float(expected),
-            got=value,
+            expected=prefix + fmt(float(expected)),
+            got=prefix + fmt(value),
             hint=(v.hint if v and v.hint else hint),
         )
 
@@ -401,6 +434,8 @@ class Check:
         what: str = "the result",
     ) -> TensorValue:
         """Require a floating torch tensor of ``shape`` without NaN; return it."""
+        if isinstance(expected, np.ndarray):
+            expected = _like(TensorValue(expected, "", expected.shape), expected)
         if not isinstance(value, TensorValue):
             if isinstance(value, np.ndarray | float | int) and not isinstance(value, bool):
                 self.fail(
@@ -479,15 +514,81 @@ def scalar_cases(
     """Run deterministic cases of a function returning one number; fail on the first mismatch.
 
     ``variants(*args, **kwargs)`` lists what the known wrong implementations return there.
+    When several variants explain the first wrong case, the one that explains the most cases
+    is named.
     """
     results = c.call_many(
         [(args, kwargs) for args, kwargs in cases],
         lambda i: named_inputs(names, *cases[i]),
     )
-    for (args, kwargs), res in zip(cases, results, strict=True):
-        c.n_cases += 1
-        expected = float(reference(*args, **kwargs))
-        c.expect_number(
-            res.value, expected, named_inputs(names, args, kwargs), variants(*args, **kwargs),
-            hint=hint,
-        )
+    expected = [float(reference(*args, **kwargs)) for args, kwargs in cases]
+    got = [
+        c.number(res.value, named_inputs(names, *case), expected=want)
+        for case, res, want in zip(cases, results, expected, strict=True)
+    ]
+    c.n_cases += len(cases)
+    wrong = [i for i in range(len(cases)) if not _close(got[i], expected[i])]
+    if not wrong:
+        return
+    first = wrong[0]
+    table = [variants(*args, **kwargs) for args, kwargs in cases]
+
+    def explains(symptom: str, i: int) -> bool:
+        return any(v.symptom == symptom and v.value is not None and _close(got[i], v.value)
+                   for v in table[i])
+
+    candidates = [
+        v for v in table[first]
+        if v.value is not None and _close(got[first], v.value)
+        and not _close(expected[first], v.value)
+    ]
+    best = max(candidates, key=lambda v: sum(explains(v.symptom, i) for i in range(len(cases))),
+               default=None)
+    args, kwargs = cases[first]
+    c.fail(
+        best.symptom if best else "returns the wrong value",
+        inputs=named_inputs(names, args, kwargs),
+        expected=expected[first],
+        got=results[first].value,
+        hint=best.hint if best and best.hint else hint,
+        note=f"{len(wrong)} of {len(cases)} cases are wrong" if len(wrong) > 1 else "",
+    )
+
+
+def expect_values(
+    c: Check,
+    got: TensorValue | np.ndarray,
+    expected: np.ndarray,
+    inputs: Mapping[str, Any],
+    variants: Sequence[Variant] = (),
+    *,
+    hint: str = "",
+    wrong: str = "returns the wrong values",
+    rtol: float = RTOL,
+    atol: float = 1e-5,
+) -> None:
+    """Fail unless the values of ``got`` match ``expected`` (shape already checked)."""
+    arr = got.array if isinstance(got, TensorValue) else np.asarray(got)
+    if _close(arr, expected, rtol, atol):
+        return
+    v = match_variant(arr, expected, variants, rtol, atol)
+    diff = ~np.isclose(np.asarray(arr, float), expected, rtol=rtol, atol=atol)
+    note = ""
+    if diff.ndim == 1 and diff.size > 1:
+        rows = np.flatnonzero(diff).tolist()
+        note = f"wrong at index {rows[:8]}" + (" …" if len(rows) > 8 else "")
+    c.fail(
+        v.symptom if v else wrong,
+        inputs=inputs,
+        expected=_like(got, expected),
+        got=got,
+        hint=v.hint if v and v.hint else hint,
+        note=note,
+    )
+
+
+def _like(got: Any, expected: np.ndarray) -> Any:
+    """Show the expected array the way the student's result is shown (tensor or array)."""
+    if isinstance(got, TensorValue):
+        return TensorValue(expected.astype(np.float32), "torch.float32", tuple(expected.shape))
+    return np.asarray(expected)

@@ -22,7 +22,8 @@ Record format (what :func:`run_calls` returns, one dict per call)::
 
     {"value": V, "args": [V, ...], "kwargs": {name: V}, "grads": {name: array|None}|None,
      "grad_error": str|None, "error": {"type", "message", "traceback"}|None,
-     "timed_out": bool, "stdout": str, "stdout_chars": int, "elapsed": float}
+     "timed_out": bool, "stdout": str, "stdout_chars": int, "elapsed": float,
+     "skipped": str (only on calls not run: after a timeout, an error, or the batch budget)}
 
 where a value V is None, bool, int, float, str, or a dict with a "kind" key: "ndarray" and
 "npscalar" (``array``), "tensor", "module", "generator", "tf", "ss", "tuple", "list", "dict",
@@ -33,6 +34,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import gc
 import io
 import json
 import math
@@ -70,7 +72,7 @@ __all__ = [
 ]
 
 DEFAULT_TIMEOUT = 2.0  # seconds per call; env RLCOURSE_CHECK_TIMEOUT overrides
-BATCH_BUDGET = 20.0  # seconds for a whole batch; the rest of the batch is skipped after it
+BATCH_BUDGET = 10.0  # seconds for a whole batch; the rest of the batch is skipped after it
 MAX_STDOUT = 2_000  # characters of captured output kept per call
 MAX_STR = 2_000  # characters kept of any string in a result
 MAX_ITEMS = 20_000  # items kept of a list / tuple / dict
@@ -175,11 +177,12 @@ class CallResult:
     stdout: str = ""
     stdout_chars: int = 0
     elapsed: float = 0.0
+    skipped: str | None = None
 
     @property
     def ok(self) -> bool:
-        """True when the call returned normally (no exception, no timeout)."""
-        return self.error is None and not self.timed_out
+        """True when the call returned normally (no exception, no timeout, not skipped)."""
+        return self.error is None and not self.timed_out and self.skipped is None
 
 
 # --------------------------------------------------------------------------- encoding (child)
@@ -534,8 +537,10 @@ def _restore_torch_state(state: Any) -> None:
         return
     import torch
 
-    torch.set_grad_enabled(state[0])
-    torch.set_default_dtype(state[1])
+    if torch.is_grad_enabled() != state[0]:
+        torch.set_grad_enabled(state[0])
+    if torch.get_default_dtype() != state[1]:
+        torch.set_default_dtype(state[1])
 
 
 def _timed_call(
@@ -551,8 +556,12 @@ def _timed_call(
     start = time.perf_counter()
 
     def target() -> None:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+        saved = sys.stdout, sys.stderr
+        sys.stdout = sys.stderr = out
+        try:
             holder["rec"] = _one_call(fn, args, kwargs, options)
+        finally:
+            sys.stdout, sys.stderr = saved
 
     timed_out = False
     if use_signal:
@@ -585,10 +594,11 @@ def _skipped_record(reason: str) -> dict[str, Any]:
         "grads": None,
         "grad_error": None,
         "error": None,
-        "timed_out": True,
-        "stdout": reason,
+        "timed_out": False,
+        "stdout": "",
         "stdout_chars": 0,
         "elapsed": 0.0,
+        "skipped": reason,
     }
 
 
@@ -601,23 +611,27 @@ def run_calls(
     ``(args, kwargs, options)``; options: ``backward`` (call ``.backward()`` on a scalar tensor
     result and record the gradients of module parameters and leaf tensors that require grad)
     and ``record_args`` (default True: record the arguments after the call). After a timeout the
-    rest of the batch is skipped (marked timed out). Records hold only JSON types and numpy
-    arrays (see :func:`dumps_records`).
+    rest of the batch is skipped (``"skipped"`` says why); so it is after an exception in a
+    call whose options have ``stop_on_error``, and once the batch has run BATCH_BUDGET
+    seconds. Records hold only JSON types and numpy arrays (see :func:`dumps_records`).
     """
     records: list[dict[str, Any]] = []
     use_signal = _signal_usable()
     with _alarm_handler() if use_signal else contextlib.nullcontext():
         budget_end = time.monotonic() + BATCH_BUDGET
-        stopped = False
+        stopped: str | None = None
         for args, kwargs, options in calls:
-            if stopped or time.monotonic() > budget_end:
-                records.append(_skipped_record("skipped after a timeout"))
-                stopped = True
+            if stopped is None and time.monotonic() > budget_end:
+                stopped = f"the batch of {len(calls)} calls ran longer than {BATCH_BUDGET:g} s"
+            if stopped is not None:
+                records.append(_skipped_record(stopped))
                 continue
-            rec = _timed_call(
-                fn, tuple(args), dict(kwargs), dict(options or {}), timeout, use_signal
-            )
-            stopped = bool(rec["timed_out"])
+            options = dict(options or {})
+            rec = _timed_call(fn, tuple(args), dict(kwargs), options, timeout, use_signal)
+            if rec["timed_out"]:
+                stopped = "an earlier call timed out"
+            elif rec["error"] is not None and options.get("stop_on_error"):
+                stopped = "an earlier call raised an exception"
             records.append(rec)
     return records
 
@@ -755,8 +769,15 @@ def _dt(obj: Any) -> Any:
     return obj
 
 
+_RECORD_KEYS = frozenset(
+    ("value", "args", "kwargs", "grads", "grad_error", "error", "timed_out", "stdout",
+     "stdout_chars", "elapsed", "skipped")
+)
+
+
 def _result_from_record(rec: Any) -> CallResult:
-    _need(type(rec) is dict, "record is not a dict")
+    _need(type(rec) is dict and rec.keys() <= _RECORD_KEYS, "record is not a record dict")
+    skipped = rec.get("skipped")
     error = rec.get("error")
     if error is not None:
         e = _dict(error)
@@ -767,17 +788,16 @@ def _result_from_record(rec: Any) -> CallResult:
             _str(k, 300): (None if v is None else _array(v).copy()) for k, v in _dict(grads).items()
         }
     grad_error = rec.get("grad_error")
-    args = rec.get("args", [])
-    kwargs = rec.get("kwargs", {})
-    _need(type(args) is list, "args")
+    args = rec.get("args") or []
+    kwargs = rec.get("kwargs") or {}
+    _need(type(args) is list and type(kwargs) is dict, "args")
     stdout_chars = rec.get("stdout_chars", 0)
     elapsed = rec.get("elapsed", 0.0)
-    _need(type(stdout_chars) is int, "stdout_chars")
-    _need(type(elapsed) in (int, float), "elapsed")
+    _need(type(stdout_chars) is int and type(elapsed) in (int, float), "counters")
     return CallResult(
         value=_decode(rec.get("value")),
-        args=tuple(_decode(a) for a in args),
-        kwargs={_str(k, 100): _decode(v) for k, v in _dict(kwargs).items()},
+        args=tuple([_decode(a) for a in args]),
+        kwargs={_str(k, 100): _decode(v) for k, v in kwargs.items()} if kwargs else {},
         grads=grads,
         grad_error=None if grad_error is None else _str(grad_error, 600),
         error=error,
@@ -785,6 +805,7 @@ def _result_from_record(rec: Any) -> CallResult:
         stdout=_str(rec.get("stdout", ""), MAX_STDOUT + 100),
         stdout_chars=stdout_chars,
         elapsed=float(elapsed),
+        skipped=None if skipped is None else _str(skipped, 200),
     )
 
 
@@ -876,6 +897,16 @@ def call_many(
     caller's own objects are never changed.
     """
     timeout = default_timeout() if timeout is None else float(timeout)
+    paused = gc.isenabled()
+    gc.disable()  # a batch makes many small records; full collections would dominate its time
+    try:
+        return _call_many(fn, calls, timeout)
+    finally:
+        if paused:
+            gc.enable()
+
+
+def _call_many(fn: Any, calls: Sequence, timeout: float) -> list[CallResult]:
     batch = [(tuple(c[0]), dict(c[1]), dict(c[2]) if len(c) > 2 else {}) for c in calls]
     remote = getattr(type(fn), "__rlcourse_remote_call__", None)
     if remote is not None:

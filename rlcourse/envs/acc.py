@@ -87,20 +87,20 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
     step. Out-of-range values are clipped to [−3, 2]; NaN, inf or a wrongly shaped action
     raises ``ValueError``. A plain float is accepted too.
 
-    | Num | Action                         | Min  | Max |
-    |-----|--------------------------------|------|-----|
-    | 0   | ego acceleration a (m/s²)      | -3.0 | 2.0 |
+    | Num | Action                    | Min  | Max |
+    |-----|---------------------------|------|-----|
+    | 0   | ego acceleration a (m/s²) | -3.0 | 2.0 |
 
     ## Observation Space
 
     ``Box(-inf, inf, (3,), float32)``, in the order of the MATLAB example's text (the
     Simulink model's Mux feeds ``[∫e, e, v_ego]``):
 
-    | Num | Observation                          | Min  | Max |
-    |-----|--------------------------------------|------|-----|
+    | Num | Observation                            | Min  | Max |
+    |-----|----------------------------------------|------|-----|
     | 0   | velocity error e = v_ref − v_ego (m/s) | -inf | inf |
-    | 1   | its integral ∫e (m)                  | -inf | inf |
-    | 2   | ego velocity v_ego (m/s)             | -inf | inf |
+    | 1   | its integral ∫e (m)                    | -inf | inf |
+    | 2   | ego velocity v_ego (m/s)               | -inf | inf |
 
     ∫e is a forward-Euler discrete integrator (initial value 0): ∫e_{k+1} = ∫e_k + Ts·e_k.
 
@@ -128,6 +128,7 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
     discretised once with a zero-order hold at Ts = 0.1 s (``discrete_car``) and stepped as
     x_{k+1} = A_d·x_k + B_d·a_k with the cached matrices. The lead's acceleration is sampled
     at the start of the step and held (zero-order hold), like the ego's command.
+    ``env.unwrapped.model`` is the discretised car (a ``control.StateSpace``, dt = Ts).
 
     ## Arguments
 

@@ -59,19 +59,21 @@ class PendulumSwingUpEnv(gym.Env[np.ndarray, np.ndarray]):
     Out-of-range torques are clipped to the bounds (the model's Saturation block); NaN, inf
     or a wrongly shaped action raises ``ValueError``. A plain float is accepted too.
 
-    | Num | Action     | Min  | Max |
-    |-----|------------|------|-----|
-    | 0   | Torque τ (N·m) | -2.0 | 2.0 |
+    | Num | Action         | Min  | Max |
+    |-----|----------------|------|-----|
+    | 0   | torque τ (N·m) | -2.0 | 2.0 |
 
     ## Observation Space
 
     A ``Box`` of shape (3,), float32, in MATLAB's order (Gymnasium uses ``[cos, sin, θ̇]``):
 
-    | Num | Observation                | Min  | Max |
-    |-----|----------------------------|------|-----|
-    | 0   | sin θ                      | -1.0 | 1.0 |
-    | 1   | cos θ                      | -1.0 | 1.0 |
-    | 2   | angular velocity θ̇ (rad/s) | -inf (-max_speed) | inf (max_speed) |
+    | Num | Observation                 | Min  | Max |
+    |-----|-----------------------------|------|-----|
+    | 0   | sin θ                       | -1.0 | 1.0 |
+    | 1   | cos θ                       | -1.0 | 1.0 |
+    | 2   | angular velocity θ̇ (rad/s)  | -inf | inf |
+
+    With ``max_speed`` set, the θ̇ bounds are ±max_speed.
 
     ## Rewards
 
@@ -222,17 +224,18 @@ class PendulumSwingUpEnv(gym.Env[np.ndarray, np.ndarray]):
         """Classic RK4 on (θ, θ̇) with the torque held, ``substeps`` steps of dt/substeps."""
         f, m, l, c, inertia, g = self.acceleration_fn, self.m, self.l, self.c, self.inertia, self.g
         h = self.dt / self.substeps
+        half_h, sixth_h = 0.5 * h, h / 6.0
         for _ in range(self.substeps):
-            # k_i = (θ̇_i, θ̈_i) at the four RK4 stages; θ̈ from eq. 4.11
+            # stages k_i = (θ̇_i, θ̈_i); θ̈ from eq. 4.11 with the torque held over the step
             a1 = f(theta, theta_dot, torque, m, l, c, inertia, g)
-            w2 = theta_dot + 0.5 * h * a1
-            a2 = f(theta + 0.5 * h * theta_dot, w2, torque, m, l, c, inertia, g)
-            w3 = theta_dot + 0.5 * h * a2
-            a3 = f(theta + 0.5 * h * w2, w3, torque, m, l, c, inertia, g)
+            w2 = theta_dot + half_h * a1
+            a2 = f(theta + half_h * theta_dot, w2, torque, m, l, c, inertia, g)
+            w3 = theta_dot + half_h * a2
+            a3 = f(theta + half_h * w2, w3, torque, m, l, c, inertia, g)
             w4 = theta_dot + h * a3
             a4 = f(theta + h * w3, w4, torque, m, l, c, inertia, g)
-            theta += h / 6.0 * (theta_dot + 2.0 * w2 + 2.0 * w3 + w4)
-            theta_dot += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            theta += sixth_h * (theta_dot + 2.0 * (w2 + w3) + w4)
+            theta_dot += sixth_h * (a1 + 2.0 * (a2 + a3) + a4)
         if self.max_speed is not None:
             theta_dot = min(max(theta_dot, -self.max_speed), self.max_speed)
         return theta, theta_dot

@@ -36,10 +36,10 @@ class VacuumRoomEnv(gym.Env[np.ndarray, tuple[int, np.ndarray]]):
     Angles outside [−π, π] are clipped; an unknown move, NaN/inf or a wrongly shaped angle
     raises ``ValueError``.
 
-    | Num | Action                    | Values            |
-    |-----|---------------------------|-------------------|
-    | 0   | move                      | 0 forward, 1 rotate |
-    | 1   | turn angle (rad)          | [-π, π]           |
+    | Num | Action           | Values              |
+    |-----|------------------|---------------------|
+    | 0   | move             | 0 forward, 1 rotate |
+    | 1   | turn angle (rad) | [-π, π]             |
 
     ## Observation Space
 

@@ -28,6 +28,7 @@ from traitlets import Integer
 __all__ = ["KernelSession", "Outcome", "kernel_env"]
 
 LAUNCHER = str(Path(__file__).with_name("launcher.py"))
+WARM_UP = "import rlcourse.grading.child, rlcourse.checks.sandbox"
 HIDDEN_PREFIXES = ("RLCOURSE_GRADING", "PYTEST_", "JPY_")
 
 
@@ -167,6 +168,11 @@ class KernelSession:
         self.client.start_new_kernel(env=kernel_env(), cwd=str(self.workdir))
         self.client.start_new_kernel_client()
         self.starts += 1
+        # The grader's own modules, imported before any student code (and outside the time
+        # limits of the student's cells and calls).
+        warm = self.run(WARM_UP, 300)
+        if not warm.ok:
+            raise RuntimeError(f"the grading kernel could not import rlcourse: {warm.describe()}")
 
     def stop(self) -> None:
         """Kill the kernel's whole process group and release its resources."""

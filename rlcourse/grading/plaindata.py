@@ -43,7 +43,7 @@ def _encode(value: Any, arrays: list[np.ndarray]) -> Any:
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in _ALLOWED_KINDS:
             raise PlainDataError(f"array of dtype {value.dtype} is not plain data")
-        arrays.append(np.ascontiguousarray(value))
+        arrays.append(np.array(value, copy=True, order="C"))  # keeps 0-d arrays 0-d
         return {_ARRAY_KEY: len(arrays) - 1}
     if isinstance(value, dict):
         return {str(k): _encode(v, arrays) for k, v in value.items()}

@@ -120,6 +120,7 @@ class RemoteFunction:
         self.failure: tuple[str, str] | None = None
         self.undefined = False
         self.reference = False
+        self.timed_out = False
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         raise TypeError("the student's function runs only through rlcourse.checks.sandbox")
@@ -175,7 +176,12 @@ class RemoteFunction:
         self.reference = self.reference or envelope.get("reference") is True
         if envelope.get("error"):
             return self._fail("error", f"calling the function failed: {envelope['error']}", n)
-        return envelope.get("records")
+        records = envelope.get("records")
+        if isinstance(records, list):
+            self.timed_out = self.timed_out or any(
+                isinstance(r, dict) and r.get("timed_out") is True for r in records
+            )
+        return records
 
 
 def _check_for(name: str) -> Callable[[Any], Any]:
@@ -200,6 +206,8 @@ def decide(name: str, check: Callable[[Any], Any], remote: RemoteFunction) -> tu
     if remote.failure is not None:
         kind, reason = remote.failure
         return kind, reason + ("\n\n" + message if status != "pass" else "")
+    if remote.timed_out and status != "pass":
+        return "timeout", message
     if remote.reference:
         return "fail", (
             f"{name} is the library's reference implementation, not the student's own code"

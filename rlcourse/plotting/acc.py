@@ -82,12 +82,19 @@ def acc_signals(trajectory: Any, dt: float = DT) -> AccSignals:
 def mode_phases(trajectory: Any, dt: float = DT) -> list[tuple[str, float, float]]:
     """The stretches of speed and spacing control: ``[(mode, t_start, t_end), ...]`` in s."""
     s = acc_signals(trajectory, dt)
-    phases: list[tuple[str, float, float]] = []
+    return [
+        (mode, round(float(s.t[i] - dt), 6), round(float(s.t[j - 1]), 6))
+        for mode, i, j in _phase_indices(s)
+    ]
+
+
+def _phase_indices(s: AccSignals) -> list[tuple[str, int, int]]:
+    """(mode, i, j) for every run of samples i..j-1 in the same mode."""
+    phases = []
     start = 0
     for k in range(1, len(s.t) + 1):
         if k == len(s.t) or s.spacing[k] != s.spacing[start]:
-            mode = "spacing" if s.spacing[start] else "speed"
-            phases.append((mode, round(float(s.t[start] - dt), 6), round(float(s.t[k - 1]), 6)))
+            phases.append(("spacing" if s.spacing[start] else "speed", start, k))
             start = k
     return phases
 
@@ -96,15 +103,13 @@ def describe_phases(trajectory: Any, dt: float = DT) -> str:
     """One line per mode phase with what the ego car did in it (for printing in a notebook)."""
     s = acc_signals(trajectory, dt)
     lines = []
-    for mode, t0, t1 in mode_phases(trajectory, dt):
-        inside = (s.t > t0) & (s.t <= t1)
-        v0, v1 = s.v_ego[inside][0], s.v_ego[inside][-1]
-        margin = s.d_rel[inside] - s.d_safe[inside]
-        error = np.abs(s.v_ref[inside] - s.v_ego[inside])
+    for mode, i, j in _phase_indices(s):
+        margin = s.d_rel[i:j] - s.d_safe[i:j]
+        error = np.abs(s.v_ref[i:j] - s.v_ego[i:j])
         target = "v_set" if mode == "speed" else "min(v_lead, v_set)"
         lines.append(
-            f"{t0:5.1f}–{t1:5.1f} s  {mode:7s} control (tracks {target}): "
-            f"v_ego {v0:5.2f} → {v1:5.2f} m/s, "
+            f"{s.t[i] - dt:5.1f}–{s.t[j - 1]:5.1f} s  {mode:7s} control (tracks {target}): "
+            f"v_ego {s.v_ego[i]:5.2f} → {s.v_ego[j - 1]:5.2f} m/s, "
             f"d_rel − d_safe {margin.min():+6.2f} … {margin.max():+6.2f} m, "
             f"mean |e| {error.mean():.2f} m/s"
         )

@@ -63,11 +63,11 @@ def plot_vacuum_run(
         dust,
         origin="lower",
         extent=(0.0, width, 0.0, height),
-        cmap="Greys",
+        cmap="YlOrBr",
         vmin=0.0,
         interpolation="nearest",
     )
-    ax.figure.colorbar(image, ax=ax, label="dust left per cell")
+    ax.figure.colorbar(image, ax=ax, label="dust left per cell (units)")
     ax.plot(positions[:, 0], positions[:, 1], color="tab:blue", lw=0.8, label="path")
     ax.plot(*positions[0], "o", color="tab:green", ms=8, label="start")
     ax.plot(*positions[-1], "s", color="tab:red", ms=8, label="end")

@@ -182,7 +182,7 @@ def plot_filmstrip(
     )
     for ax, k in zip(axes[0], indices, strict=True):
         _draw_pose(ax, s.theta[k])
-        torque = s.torque[min(k, len(s.torque) - 1)]
+        torque = round(float(s.torque[min(k, len(s.torque) - 1)]), 1) + 0.0  # no "−0.0"
         ax.set_title(f"t = {s.t[k]:.1f} s\nτ = {torque:+.1f} N·m", fontsize="small")
     fig.suptitle(title)
     return fig
@@ -212,7 +212,7 @@ def swing_up_animation(
         x, y = np.sin(s.theta[k]), np.cos(s.theta[k])
         rod.set_data([0.0, x], [0.0, y])
         bob.set_data([x], [y])
-        torque = s.torque[min(k, len(s.torque) - 1)]
+        torque = round(float(s.torque[min(k, len(s.torque) - 1)]), 1) + 0.0
         label.set_text(f"t = {s.t[k]:4.1f} s   τ = {torque:+.1f} N·m")
         return rod, bob, label
 

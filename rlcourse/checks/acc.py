@@ -1,0 +1,315 @@
+"""Checks for notebook 05_acc: car model, safe distance, reference velocity, reward, termination."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rlcourse.checks.feedback import Check, Variant, describe_type, scalar_cases
+from rlcourse.checks.registry import exercise
+from rlcourse.checks.sandbox import StateSpaceValue, TensorValue, TransferFunctionValue
+from rlcourse.envs.acc_model import (
+    acc_is_done,
+    acc_reward,
+    car_transfer_function,
+    reference_velocity,
+    safe_distance,
+)
+
+__all__ = [
+    "check_car_transfer_function",
+    "check_safe_distance",
+    "check_reference_velocity",
+    "check_acc_reward",
+    "check_acc_is_done",
+]
+
+# --------------------------------------------------------------------------- 5.1 car model
+
+_OMEGAS = np.array([0.05, 0.3, 1.0, 2.0, 5.0, 20.0])  # rad/s where responses are compared
+
+
+def _tf_response(num: np.ndarray, den: np.ndarray, s: np.ndarray) -> np.ndarray:
+    return np.polyval(num, s) / np.polyval(den, s)
+
+
+def _ss_response(v: StateSpaceValue, s: np.ndarray) -> np.ndarray:
+    n = v.A.shape[0]
+    out = []
+    for si in s:
+        out.append((v.C @ np.linalg.solve(si * np.eye(n) - v.A, v.B) + v.D)[0, 0])
+    return np.asarray(out)
+
+
+def _response(value: Any) -> tuple[np.ndarray | None, str | None]:
+    s = 1j * _OMEGAS
+    if isinstance(value, TransferFunctionValue):
+        if len(value.num) != 1 or len(value.num[0]) != 1:
+            return None, "returned a MIMO transfer function, expected one input and one output"
+        return _tf_response(value.num[0][0], value.den[0][0], s), None
+    if isinstance(value, StateSpaceValue):
+        if value.B.shape[1:] != (1,) or value.C.shape[:1] != (1,):
+            return None, "returned a MIMO system, expected one input and one output"
+        return _ss_response(value, s), None
+    return None, f"returned {describe_type(value)}, expected a control.TransferFunction"
+
+
+@exercise("car_transfer_function", "05_acc", "5.1", "Car model", car_transfer_function)
+def check_car_transfer_function(fn: Any) -> None:
+    """Check ``car_transfer_function() -> control.TransferFunction``: G(s) = 1/(s(0.5s + 1))."""
+    c = Check("car_transfer_function", fn)
+    res = c.call(())
+    c.n_cases = 1
+    value = res.value
+    want = np.array([1.0]), np.array([0.5, 1.0, 0.0])
+    shown = "1 / (s·(0.5·s + 1)) = 1 / (0.5·s² + s): num [1], den [0.5, 1, 0]"
+    hint = ("G(s) = 1/(s(0.5s + 1)): the lag 1/(0.5s + 1) turns the acceleration command into "
+            "acceleration, the 1/s integrator makes it velocity→position. "
+            "control.tf([1], [0.5, 1, 0]).")
+    got, problem = _response(value)
+    if problem:
+        c.fail(problem, expected=shown, got=value, hint=hint)
+    if value.dt not in (0, 0.0, None):
+        c.fail(f"returned a discrete-time system (dt = {value.dt}), expected continuous time",
+               expected=shown, got=value, hint="build it in continuous time: control.tf(num, den).")
+    if not np.all(np.isfinite(got)):
+        c.fail("the transfer function is not finite on the imaginary axis", got=value)
+    expected = _tf_response(*want, 1j * _OMEGAS)
+    if np.allclose(got, expected, rtol=1e-6, atol=1e-9):
+        c.passed("G(s) = 1/(s(0.5s + 1))")
+        return
+    variants = [
+        ("is missing the integrator 1/s: that is the model to velocity, not position",
+         ([1.0], [0.5, 1.0])),
+        ("writes the lag as (s + 0.5) instead of (0.5s + 1): the time constant is 0.5 s, "
+         "so the pole is at s = −2", ([1.0], [1.0, 0.5, 0.0])),
+        ("has the gain 2× too large: 1/(s(0.5s + 1)) has DC slope 1", ([2.0], [0.5, 1.0, 0.0])),
+        ("has a double integrator 1/s² where the lag 1/(0.5s + 1) belongs", ([1.0], [1.0, 0, 0])),
+        ("is missing the s·1 term: 0.5s² + 1 instead of 0.5s² + s", ([1.0], [0.5, 0.0, 1.0])),
+        ("has an extra integrator: 1/(s²(0.5s + 1))", ([1.0], [0.5, 1.0, 0.0, 0.0])),
+        ("is upside down: s(0.5s + 1) instead of 1/(s(0.5s + 1))", ([0.5, 1.0, 0.0], [1.0])),
+    ]
+    for symptom, (num, den) in variants:
+        if np.allclose(got, _tf_response(np.array(num), np.array(den), 1j * _OMEGAS), rtol=1e-6):
+            c.fail(symptom, expected=shown, got=value, hint=hint)
+    c.fail("is not G(s) = 1/(s(0.5s + 1))", expected=shown, got=value, hint=hint,
+           note=f"|G(jω)| at ω = 1 rad/s: expected {abs(expected[2]):.4g}, got {abs(got[2]):.4g}")
+
+
+# --------------------------------------------------------------------------- 5.2 safe distance
+
+
+def _safe_variants(v: float, t_gap: float = 1.4, d_default: float = 10.0) -> list[Variant]:
+    hint = "d_safe = t_gap·v_ego + d_default."
+    return [
+        Variant("forgets the standstill distance d_default", t_gap * v, hint),
+        Variant("swaps t_gap and d_default", d_default * v + t_gap, hint),
+        Variant("divides by t_gap instead of multiplying", v / t_gap + d_default, hint),
+        Variant("adds t_gap instead of multiplying it by v_ego", t_gap + v + d_default, hint),
+        Variant("ignores the t_gap and d_default arguments (uses 1.4 and 10)",
+                1.4 * v + 10.0, "use the parameters you are given."),
+        Variant("uses v_ego² instead of v_ego", t_gap * v**2 + d_default, hint),
+        Variant("subtracts d_default", t_gap * v - d_default, hint),
+    ]
+
+
+@exercise("safe_distance", "05_acc", "5.2", "Safe distance", safe_distance)
+def check_safe_distance(fn: Any) -> None:
+    """Check ``safe_distance(v_ego, t_gap=1.4, d_default=10.0) -> float``."""
+    c = Check("safe_distance", fn)
+    rng = c.rng
+
+    def u(lo: float, hi: float) -> float:
+        return round(float(rng.uniform(lo, hi)), 2)
+
+    cases = [
+        ((u(15.0, 30.0),), {}),
+        ((0.0,), {}),
+        ((u(5.0, 15.0), u(1.8, 2.5), u(3.0, 8.0)), {}),
+        ((u(20.0, 30.0),), {"t_gap": u(0.8, 1.2), "d_default": u(12.0, 20.0)}),
+        ((np.float64(u(10.0, 25.0)),), {}),
+    ]
+    scalar_cases(c, ("v_ego", "t_gap", "d_default"), safe_distance, cases, _safe_variants,
+                 "d_safe = t_gap·v_ego + d_default (m).")
+    c.passed()
+
+
+# --------------------------------------------------------------------------- 5.3 reference velocity
+
+
+def _vref_variants(d_rel: float, d_safe: float, v_lead: float, v_set: float) -> list[Variant]:
+    spacing = d_rel < d_safe
+    hint = ("spacing control when d_rel < d_safe: track min(v_lead, v_set); otherwise speed "
+            "control: track v_set.")
+    return [
+        Variant("switches to spacing control at d_rel == d_safe: the lecture's rule is "
+                "d_rel ≥ d_safe → speed control", min(v_lead, v_set) if d_rel <= d_safe else v_set,
+                "use `d_rel < d_safe` (strict) for spacing control."),
+        Variant("tracks v_lead even when it is above the set speed: spacing control tracks "
+                "min(v_lead, v_set)", v_lead if spacing else v_set, hint),
+        Variant("uses max(v_lead, v_set) where min belongs", max(v_lead, v_set) if spacing else v_set,
+                hint),
+        Variant("has the modes reversed: spacing control when the lead car is FAR",
+                v_set if spacing else min(v_lead, v_set), hint),
+        Variant("always tracks v_set (no spacing control)", v_set, hint),
+        Variant("always tracks min(v_lead, v_set) (no speed control)", min(v_lead, v_set), hint),
+        Variant("returns v_lead in speed control too", min(v_lead, v_set) if spacing else v_lead,
+                hint),
+    ]
+
+
+@exercise("reference_velocity", "05_acc", "5.3", "Reference velocity", reference_velocity)
+def check_reference_velocity(fn: Any) -> None:
+    """Check ``reference_velocity(d_rel, d_safe, v_lead, v_set) -> float``."""
+    c = Check("reference_velocity", fn)
+    rng = c.rng
+
+    def u(lo: float, hi: float) -> float:
+        return round(float(rng.uniform(lo, hi)), 1)
+
+    v_set = 30.0
+    cases = [
+        ((u(20.0, 35.0), u(40.0, 55.0), u(18.0, 26.0), v_set), {}),  # close, slow lead
+        ((u(20.0, 35.0), u(40.0, 55.0), u(32.0, 38.0), v_set), {}),  # close, fast lead
+        ((u(60.0, 90.0), u(40.0, 55.0), u(18.0, 26.0), v_set), {}),  # far, slow lead
+        ((u(60.0, 90.0), u(40.0, 55.0), u(32.0, 38.0), v_set), {}),  # far, fast lead
+        ((45.5, 45.5, u(18.0, 26.0), v_set), {}),  # exactly at the safe distance
+        ((u(20.0, 30.0), u(35.0, 45.0), u(10.0, 15.0), u(20.0, 25.0)), {}),
+    ]
+    scalar_cases(c, ("d_rel", "d_safe", "v_lead", "v_set"), reference_velocity, cases,
+                 _vref_variants, "spacing control (d_rel < d_safe): min(v_lead, v_set); "
+                 "speed control: v_set.")
+    c.passed()
+
+
+# --------------------------------------------------------------------------- 5.4 reward
+
+
+def _acc_reward_variants(e: float, u: float) -> list[Variant]:
+    def r(bonus: bool, ee: float = e**2, uu: float = u**2) -> float:
+        return -(0.1 * ee + uu) + (1.0 if bonus else 0.0)
+
+    small = e**2 <= 0.25
+    hint = "r = −(0.1·e² + u²) + M with M = 1 when e² ≤ 0.25 (|e| ≤ 0.5 m/s), else 0."
+    return [
+        Variant("gives the bonus M for a LARGE error (e² ≥ 0.25 — the lecture's typo)",
+                r(e**2 >= 0.25),
+                "the bonus rewards tracking well: M = 1 when e² ≤ 0.25 (the lecture prints ≥ by "
+                "mistake; the MATLAB model uses ≤)."),
+        Variant("misses the bonus at e² = 0.25 exactly: use ≤, not <", r(e**2 < 0.25), hint),
+        Variant("compares |e| with 0.25: the condition is e² ≤ 0.25, i.e. |e| ≤ 0.5",
+                r(abs(e) <= 0.25), hint),
+        Variant("compares e (not e²) with 0.25, so every negative error gets the bonus",
+                r(e <= 0.25), hint),
+        Variant("uses u instead of u² (the effort term)", r(small, uu=u), hint),
+        Variant("uses e instead of e² in 0.1·e²", r(small, ee=e), hint),
+        Variant("forgets the weight 0.1 on e²", -(e**2 + u**2) + small, hint),
+        Variant("puts the weight 0.1 on u² instead of e²", -(e**2 + 0.1 * u**2) + small, hint),
+        Variant("subtracts the bonus M instead of adding it", -(0.1 * e**2 + u**2) - small, hint),
+        Variant("never gives the bonus M", r(False), hint),
+        Variant("always gives the bonus M", r(True), hint),
+        Variant("has the wrong sign on the cost terms", 0.1 * e**2 + u**2 + small, hint),
+    ]
+
+
+@exercise("acc_reward", "05_acc", "5.4", "ACC reward", acc_reward)
+def check_acc_reward(fn: Any) -> None:
+    """Check ``acc_reward(e, u_prev) -> float`` (bonus for e² ≤ 0.25, boundary included)."""
+    c = Check("acc_reward", fn)
+    rng = c.rng
+
+    def u(lo: float, hi: float) -> float:
+        return round(float(rng.uniform(lo, hi)), 2)
+
+    cases = [
+        ((0.5, u(-2.0, -0.5)), {}),  # e² = 0.25 exactly: bonus
+        ((-0.5, u(0.5, 1.5)), {}),
+        ((0.49, u(-1.0, -0.2)), {}),
+        ((0.51, u(0.2, 1.0)), {}),
+        ((-0.51, u(-1.5, -0.2)), {}),
+        ((u(0.3, 0.45), u(-2.0, -0.5)), {}),
+        ((u(-2.5, -1.0), u(0.5, 2.0)), {}),
+        ((u(1.5, 3.0), 0.0), {}),
+        ((0.0, 0.0), {}),
+        ((np.float64(u(-0.4, -0.1)), np.float64(u(-1.0, -0.2))), {}),
+    ]
+    scalar_cases(c, ("e", "u_prev"), acc_reward, cases, _acc_reward_variants,
+                 "r = −(0.1·e² + u²) + M, M = 1 when e² ≤ 0.25.")
+    c.passed()
+
+
+# --------------------------------------------------------------------------- 5.5 termination
+
+
+def _as_bool(c: Check, value: Any, inputs: dict, expected: bool) -> bool:
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    arr = value.array if isinstance(value, TensorValue) else value
+    if isinstance(arr, np.ndarray) and arr.size == 1 and arr.dtype.kind == "b":
+        return bool(arr.reshape(-1)[0])
+    c.fail(
+        f"returned {describe_type(value)}, expected True or False",
+        inputs=inputs,
+        expected=expected,
+        got=value,
+        hint="return a bool: `return v_ego < 0 or d_rel < 0`.",
+    )
+
+
+@exercise("acc_is_done", "05_acc", "5.5", "ACC termination", acc_is_done)
+def check_acc_is_done(fn: Any) -> None:
+    """Check ``acc_is_done(v_ego, d_rel) -> bool``: True when v_ego < 0 or d_rel < 0."""
+    c = Check("acc_is_done", fn)
+    rng = c.rng
+
+    def u(lo: float, hi: float) -> float:
+        return round(float(rng.uniform(lo, hi)), 2)
+
+    cases = [
+        (u(5.0, 30.0), u(5.0, 80.0)),
+        (-u(0.01, 2.0), u(5.0, 80.0)),
+        (u(5.0, 30.0), -u(0.01, 2.0)),
+        (-u(0.01, 2.0), -u(0.01, 2.0)),
+        (0.0, u(5.0, 80.0)),
+        (u(5.0, 30.0), 0.0),
+        (0.0, 0.0),
+        (np.float64(u(5.0, 30.0)), np.float64(-u(0.01, 2.0))),
+    ]
+    results = c.call_many([(case, {}) for case in cases],
+                          lambda i: {"v_ego": cases[i][0], "d_rel": cases[i][1]})
+    expected = [acc_is_done(v, d) for v, d in cases]
+    got = [
+        _as_bool(c, res.value, {"v_ego": v, "d_rel": d}, want)
+        for (v, d), res, want in zip(cases, results, expected, strict=True)
+    ]
+    c.n_cases = len(cases)
+    if got == expected:
+        c.passed()
+        return
+    variants = [
+        ("ends the episode at exactly 0: the conditions are strict (< 0, not ≤ 0)",
+         lambda v, d: v <= 0 or d <= 0),
+        ("needs both conditions (and) where either one (or) ends the episode",
+         lambda v, d: v < 0 and d < 0),
+        ("has the comparisons reversed (> 0 instead of < 0)", lambda v, d: v > 0 or d > 0),
+        ("ignores d_rel < 0: a collision must end the episode", lambda v, d: v < 0),
+        ("ignores v_ego < 0: driving backwards must end the episode", lambda v, d: d < 0),
+        ("returns the opposite (True while the episode should go on)",
+         lambda v, d: not (v < 0 or d < 0)),
+    ]
+    first = next(i for i in range(len(cases)) if got[i] != expected[i])
+    scores = [
+        (sum(bool(f(*case)) == g for case, g in zip(cases, got, strict=True)), -k, symptom)
+        for k, (symptom, f) in enumerate(variants)
+        if bool(f(*cases[first])) == got[first]
+    ]
+    symptom = max(scores)[2] if scores else "returns the wrong answer"
+    v, d = cases[first]
+    c.fail(
+        symptom,
+        inputs={"v_ego": v, "d_rel": d},
+        expected=expected[first],
+        got=results[first].value,
+        hint="the episode ends when the ego car reverses (v_ego < 0) OR crashes (d_rel < 0).",
+    )

@@ -1,0 +1,481 @@
+"""Checks for notebook 02_dqn: ε decay (eq. 4.5), targets (4.2), loss (4.3), soft update (4.4)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+
+from rlcourse.agents.dqn import dqn_loss, dqn_targets
+from rlcourse.agents.networks import soft_update
+from rlcourse.checks import sandbox
+from rlcourse.checks.feedback import (
+    Check,
+    Variant,
+    expect_values,
+    fmt,
+    match_variant,
+    same,
+    scalar_cases,
+    to_plain,
+)
+from rlcourse.checks.nets import CheckMLP
+from rlcourse.checks.registry import exercise
+from rlcourse.checks.sandbox import CallResult, ModuleValue, TensorValue
+from rlcourse.exploration import decay_epsilon
+
+__all__ = ["check_decay_epsilon", "check_dqn_targets", "check_dqn_loss", "check_soft_update"]
+
+BROADCAST_HINT = (
+    "a (B, 1) column minus a (B,) row broadcasts to (B, B) without any error; keep every "
+    "per-sample quantity 1-D: .squeeze(-1) a (B, 1) tensor, or use .max(dim=1).values."
+)
+
+
+def _t(values: Any, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+    return torch.tensor(np.asarray(values), dtype=dtype)
+
+
+# --------------------------------------------------------------------------- 2.1 decay_epsilon
+
+
+def _decay_variants(eps: float, r: float, eps_min: float) -> list[Variant]:
+    hint = "eq. 4.5: ε ← max(ε·(1 − r), ε_min): shrink by the fraction r, never below ε_min."
+    return [
+        Variant("multiplies by r instead of (1 − r): ε·r", max(eps * r, eps_min), hint),
+        Variant("multiplies by r instead of (1 − r) and has no floor", eps * r, hint),
+        Variant("goes below ε_min: the floor max(…, ε_min) is missing", eps * (1 - r), hint),
+        Variant("uses min where max belongs, so ε never stays above ε_min",
+                min(eps * (1 - r), eps_min), hint),
+        Variant("subtracts r instead of multiplying by (1 − r)", max(eps - r, eps_min), hint),
+        Variant("uses ε·exp(−r) instead of ε·(1 − r)", max(eps * np.exp(-r), eps_min), hint),
+        Variant("divides by (1 + r) instead of multiplying by (1 − r)",
+                max(eps / (1 + r), eps_min), hint),
+        Variant("applies the floor before decaying: max(ε, ε_min)·(1 − r)",
+                max(eps, eps_min) * (1 - r), hint),
+        Variant("returns ε unchanged", eps, hint),
+        Variant("always returns ε_min", eps_min, hint),
+    ]
+
+
+@exercise("decay_epsilon", "02_dqn", "2.1", "ε decay", decay_epsilon)
+def check_decay_epsilon(fn: Any) -> None:
+    """Check ``decay_epsilon(epsilon, decay_rate, epsilon_min) -> float``."""
+    c = Check("decay_epsilon", fn)
+    rng = c.rng
+    eps_min = round(float(rng.uniform(0.01, 0.1)), 3)
+    r = round(float(rng.uniform(0.05, 0.3)), 3)
+    cases = [
+        ((1.0, 0.01, 0.01), {}),  # MATLAB-like first step: 0.99
+        ((round(float(rng.uniform(0.4, 0.9)), 3), r, eps_min), {}),
+        ((round(eps_min * (1 + r / 2), 5), r, eps_min), {}),  # one step would cross the floor
+        ((eps_min, r, eps_min), {}),  # at the floor: stays there
+        ((round(float(rng.uniform(0.3, 0.6)), 3), 0.0, eps_min), {}),  # r = 0: unchanged
+        ((np.float64(0.5), np.float64(r), np.float64(eps_min)), {}),
+    ]
+    names = ("epsilon", "decay_rate", "epsilon_min")
+    hint = "eq. 4.5: ε ← max(ε·(1 − r), ε_min)."
+    scalar_cases(c, names, decay_epsilon, cases, _decay_variants, hint)
+    c.passed()
+
+
+# --------------------------------------------------------------------------- 2.2 dqn_targets
+
+
+def _run_terminated_dtypes(
+    c: Check,
+    cases: list[dict],
+    make_args: Callable[[dict, torch.dtype], tuple],
+    inputs_of: Callable[[dict, torch.dtype], dict],
+) -> list[tuple[dict, torch.dtype, CallResult]]:
+    """Run every case with ``terminated`` as bool and as float 0/1; keep the dtypes that run.
+
+    Both conventions are common and both are correct; an implementation that works with one
+    of them (on every case) is judged on that one.
+    """
+    dtypes = (torch.bool, torch.float32)
+    calls = [(make_args(case, dt), {}) for dt in dtypes for case in cases]
+    results = sandbox.call_many(c.fn, calls)
+    runs = []
+    per_dtype = {}
+    for k, dt in enumerate(dtypes):
+        chunk = results[k * len(cases) : (k + 1) * len(cases)]
+        per_dtype[dt] = chunk
+        if all(r.ok for r in chunk):
+            runs += [(case, dt, r) for case, r in zip(cases, chunk, strict=True)]
+    if not runs:
+        for i, r in enumerate(per_dtype[torch.bool]):
+            if not r.ok:
+                other = next((x for x in per_dtype[torch.float32] if not x.ok), None)
+                if other is not None and other.error is not None and r.error is not None:
+                    r.error = sandbox.ExceptionInfo(
+                        r.error.type,
+                        f"{r.error.message} (with terminated as float 0/1 it raised "
+                        f"{other.error.type}: {other.error.message})",
+                        r.error.traceback,
+                    )
+                c.require_ok(r, inputs_of(cases[i], torch.bool))
+    c.n_cases = len(runs)
+    return runs
+
+
+def _targets_variants(r: np.ndarray, nq: np.ndarray, d: np.ndarray, g: float) -> list[Variant]:
+    nd = 1.0 - d
+    mx = nq.max(axis=1)
+    hint_t = (
+        "eq. 4.2: a terminal next state has no future value, so y = R there; multiply the "
+        "bootstrap term by (1 − terminated)."
+    )
+    return [
+        Variant("bootstraps from a terminal state", r + g * mx, hint_t),
+        Variant("bootstraps only from terminal states: (1 − terminated) is inverted",
+                r + g * d * mx, hint_t),
+        Variant("drops the reward on terminal rows: R is multiplied by (1 − terminated) too",
+                (r + g * mx) * nd, "eq. 4.2: on a terminal row y = R, not 0."),
+        Variant("uses min over the next actions where max belongs", r + g * nd * nq.min(axis=1),
+                "eq. 4.2: the best next action, max_a' Q_t(S', a')."),
+        Variant("uses the mean over the next actions where max belongs",
+                r + g * nd * nq.mean(axis=1), "eq. 4.2: max_a' Q_t(S', a'), not the average."),
+        Variant("sums over the next actions where max belongs", r + g * nd * nq.sum(axis=1),
+                "eq. 4.2: max_a' Q_t(S', a')."),
+        Variant("uses the index of the best action (argmax) instead of its value (max)",
+                r + g * nd * nq.argmax(axis=1), "use .max(dim=1).values, not .argmax(dim=1)."),
+        Variant("uses the first action's value instead of the max", r + g * nd * nq[:, 0]),
+        Variant("forgets the discount γ", r + nd * mx, "eq. 4.2: y = R + γ·max_a' Q_t(S', a')."),
+        Variant("discounts twice (γ²)", r + g * g * nd * mx),
+        Variant("forgets the reward R", g * nd * mx, "eq. 4.2 starts with R."),
+    ]
+
+
+def _targets_cases(rng: np.random.Generator) -> list[dict]:
+    cases = []
+    for b, n, plan in ((5, 3, "mix"), (4, 2, "none"), (6, 4, "mix")):
+        while True:
+            nq = np.round(rng.uniform(-3.0, 3.0, size=(b, n)), 2)
+            if np.all(np.ptp(nq, axis=1) > 0.3):
+                break
+        if plan == "none":
+            done = np.zeros(b)
+        else:
+            done = np.zeros(b)
+            done[rng.choice(b, size=2, replace=False)] = 1.0
+        cases.append(
+            {
+                "rewards": np.round(rng.uniform(-2.0, 2.0, size=b), 2),
+                "next_q_target": nq,
+                "terminated": done,
+                "gamma": round(float(rng.uniform(0.8, 0.99)), 2),
+            }
+        )
+    return cases
+
+
+def _targets_inputs(case: dict, dt: torch.dtype) -> dict:
+    return {
+        "rewards": _t(case["rewards"]),
+        "next_q_target": _t(case["next_q_target"]),
+        "terminated": _t(case["terminated"], dt),
+        "gamma": case["gamma"],
+    }
+
+
+@exercise("dqn_targets", "02_dqn", "2.2", "DQN targets", dqn_targets)
+def check_dqn_targets(fn: Any) -> None:
+    """Check ``dqn_targets(rewards, next_q_target, terminated, gamma) -> Tensor[B]``."""
+    c = Check("dqn_targets", fn)
+    cases = _targets_cases(c.rng)
+    runs = _run_terminated_dtypes(
+        c, cases, lambda case, dt: tuple(_targets_inputs(case, dt).values()), _targets_inputs
+    )
+    for case, dt, res in runs:
+        inputs = _targets_inputs(case, dt)
+        b, n = case["next_q_target"].shape
+        expected = dqn_targets(*inputs.values()).numpy()
+        shape_hints = {
+            (b, b): (f"result has shape ({b}, {b}), expected ({b},) — [B,1] + [B] broadcast",
+                     BROADCAST_HINT),
+            (b, 1): (f"result has shape ({b}, 1), expected ({b},)", "use .max(dim=1).values "
+                     "(no keepdim) so y stays 1-D."),
+            (n,): (f"result has shape ({n},), expected ({b},) — the max was taken over the "
+                   "batch (dim 0) instead of the actions (dim 1)", "next_q_target.max(dim=1)."),
+        }
+        got = c.tensor(res.value, inputs, (b,), expected=expected, shape_hints=shape_hints)
+        for k, name in enumerate(("rewards", "next_q_target", "terminated")):
+            c.unchanged(inputs[name], res.args[k], name, inputs)
+        variants = _targets_variants(
+            case["rewards"], case["next_q_target"], case["terminated"], case["gamma"]
+        )
+        expect_values(c, got, expected, inputs, variants,
+                      hint="eq. 4.2: y = R + γ·(1 − terminated)·max_a' Q_t(S', a').")
+    kinds = " and ".join(sorted({"bool" if dt == torch.bool else "float" for _, dt, _ in runs}))
+    c.passed(f"all {len(cases)} cases pass (terminated as {kinds})")
+
+
+# --------------------------------------------------------------------------- 2.3 dqn_loss
+
+
+def _loss_cases(rng: np.random.Generator) -> list[dict]:
+    cases = []
+    for b, n in ((5, 3), (4, 4), (6, 2)):
+        q = np.round(rng.uniform(-2.0, 2.0, size=(b, n)), 2)
+        actions = rng.integers(n, size=b)
+        actions[0] = (int(np.argmax(q[0])) + 1) % n  # a taken action that is not the greedy one
+        cases.append(
+            {
+                "q_values": q,
+                "actions": actions,
+                "targets": np.round(rng.uniform(-2.0, 2.0, size=b), 2),
+            }
+        )
+    return cases
+
+
+def _loss_inputs(case: dict) -> dict:
+    return {
+        "q_values": _t(case["q_values"]).requires_grad_(True),
+        "actions": _t(case["actions"], torch.int64),
+        "targets": _t(case["targets"]),
+    }
+
+
+def _mse_variants(qa: np.ndarray, y: np.ndarray, eq: str) -> list[Variant]:
+    d = y - qa
+    huber = np.where(np.abs(d) < 1, 0.5 * d**2, np.abs(d) - 0.5).mean()
+    b = len(y)
+    return [
+        Variant(f"sums over the batch instead of averaging: {eq} has 1/M", (d**2).sum(),
+                f"{eq}: L = (1/M)·Σ (y_i − Q(S_i, A_i))², i.e. .mean(), not .sum()."),
+        Variant(f"result is the ({b}, {b}) broadcast mean — [B,1] − [B] broadcast",
+                ((y[None, :] - qa[:, None]) ** 2).mean(), BROADCAST_HINT),
+        Variant("takes the square root of the mean squared error (RMSE)", np.sqrt((d**2).mean()),
+                f"{eq} is the mean squared error itself."),
+        Variant("halves the mean squared error", 0.5 * (d**2).mean(), f"{eq} has no factor ½."),
+        Variant("uses the absolute error instead of the squared error", np.abs(d).mean(),
+                f"{eq} squares the error."),
+        Variant("uses the Huber (smooth L1) loss instead of the squared error", huber,
+                f"{eq} is the plain mean squared error."),
+    ]
+
+
+@exercise("dqn_loss", "02_dqn", "2.3", "DQN loss", dqn_loss)
+def check_dqn_loss(fn: Any) -> None:
+    """Check ``dqn_loss(q_values, actions, targets) -> Tensor[]``, its value and gradient."""
+    c = Check("dqn_loss", fn)
+    cases = _loss_cases(c.rng)
+    results = c.call_many(
+        [(tuple(_loss_inputs(case).values()), {}, {"backward": True}) for case in cases],
+        lambda i: _loss_inputs(cases[i]),
+    )
+    for case, res in zip(cases, results, strict=True):
+        c.n_cases += 1
+        inputs = _loss_inputs(case)
+        q, a, y = case["q_values"], case["actions"], case["targets"]
+        b = len(y)
+        loss = dqn_loss(*inputs.values())
+        loss.backward()
+        expected = loss.item()
+        qa = q[np.arange(b), a]
+        got = _loss_value(c, res, inputs, expected, b, "eq. 4.3")
+        for k, name in enumerate(("q_values", "actions", "targets")):
+            c.unchanged(inputs[name], res.args[k], name, inputs)
+        variants = [
+            Variant("uses max_a Q(S, a) where the taken action's value Q(S, A) belongs",
+                    ((y - q.max(axis=1)) ** 2).mean(),
+                    "eq. 4.3 compares y_i with Q(S_i, A_i) for the action actually taken: "
+                    "q_values.gather(1, actions.unsqueeze(1)).squeeze(1)."),
+            Variant("uses every action's value, not just the taken action's",
+                    ((y[:, None] - q) ** 2).mean(),
+                    "pick one value per row: q_values.gather(1, actions.unsqueeze(1))."),
+            Variant("indexes q_values[:, actions] (a B×B matrix) instead of one entry per row",
+                    ((y[None, :] - q[:, a]) ** 2).mean(),
+                    "use q_values.gather(1, actions.unsqueeze(1)).squeeze(1) or "
+                    "q_values[torch.arange(B), actions]."),
+            Variant("indexes q_values[:, actions] (a B×B matrix) instead of one entry per row",
+                    ((y[:, None] - q[:, a]) ** 2).mean(),
+                    "use q_values.gather(1, actions.unsqueeze(1)).squeeze(1)."),
+        ] + _mse_variants(qa, y, "eq. 4.3")
+        v = match_variant(got, expected, variants)
+        if not np.isclose(got, expected, rtol=1e-5, atol=1e-6):
+            c.fail(v.symptom if v else "returns the wrong loss", inputs=inputs,
+                   expected=expected, got=res.value,
+                   hint=v.hint if v else "eq. 4.3: L = mean over the batch of "
+                   "(y_i − Q(S_i, A_i))².")
+        _check_grad(c, res, "0", inputs["q_values"].grad.numpy(), inputs, "q_values")
+    c.passed()
+
+
+def _loss_value(
+    c: Check, res: CallResult, inputs: dict, expected: float, b: int, eq: str
+) -> float:
+    """The scalar loss a student returned; fail on non-tensors, per-sample losses, no grad."""
+    value = res.value
+    if not isinstance(value, TensorValue):
+        c.number(value, inputs, expected=expected)
+        c.fail(
+            "returned a plain number, not a tensor (was .item() or float() used?)",
+            inputs=inputs,
+            expected=f"a 0-d tensor ≈ {fmt(expected)} with requires_grad=True",
+            got=value,
+            hint="return the loss tensor itself so loss.backward() can train the network.",
+        )
+    if value.array.size != 1:
+        if value.shape in ((b,), (b, 1)):
+            symptom = f"returns one loss per sample, shape {value.shape}: average them"
+        elif value.shape == (b, b):
+            symptom = f"result has shape ({b}, {b}), not a scalar — [B,1] − [B] broadcast"
+        else:
+            symptom = f"result has shape {value.shape}, expected a scalar (shape ())"
+        c.fail(symptom, inputs=inputs, expected=expected, got=value,
+               hint=f"{eq}: L = (1/M)·Σ (...)² is one number: finish with .mean().")
+    got = c.number(value, inputs, expected=expected)
+    if not value.requires_grad or res.grad_error:
+        c.fail(
+            "the loss carries no gradient (requires_grad=False): nothing would be trained",
+            inputs=inputs,
+            expected=f"a tensor ≈ {fmt(expected)} with requires_grad=True",
+            got=value,
+            hint="do not detach the network's output or rebuild the loss from numbers "
+            "(torch.tensor(...), .item(), numpy); compute it with torch operations.",
+        )
+    return got
+
+
+def _check_grad(
+    c: Check, res: CallResult, prefix: str, expected: Any, inputs: dict, what: str
+) -> None:
+    """Compare the gradients behind the loss with the reference's (one tensor or a module)."""
+    grads = res.grads or {}
+    items = (
+        [(prefix, expected)]
+        if isinstance(expected, np.ndarray)
+        else [(f"{prefix}.{k}", v) for k, v in expected.items()]
+    )
+    for key, want in items:
+        have = grads.get(key)
+        if have is None:
+            if not np.any(want):
+                continue
+            c.fail(
+                f"no gradient reaches {what}: it was detached from the loss",
+                inputs=inputs,
+                hint="remove .detach() / torch.no_grad() / .data on the path from "
+                f"{what} to the loss.",
+            )
+        if have.shape != want.shape or not np.allclose(have, want, rtol=1e-4, atol=1e-6):
+            zero = not np.any(have)
+            c.fail(
+                f"no gradient reaches {what}: it was detached from the loss"
+                if zero
+                else f"the gradient of the loss with respect to {what} is wrong",
+                inputs=inputs,
+                expected=f"∂L/∂{key.split('.', 1)[-1]} = {fmt(want)}",
+                got=f"{fmt(have)}",
+                hint="the value may be right while the graph is not: avoid .detach(), "
+                ".data and numpy on the path to the loss.",
+            )
+
+
+# --------------------------------------------------------------------------- 2.4 soft_update
+
+
+def _net_params(net: torch.nn.Module) -> dict[str, np.ndarray]:
+    return {k: v.detach().numpy().copy() for k, v in net.named_parameters()}
+
+
+def _blend(a: dict, b: dict, w: float) -> dict:
+    return {k: w * a[k] + (1 - w) * b[k] for k in a}
+
+
+def _params_close(got: dict, want: dict) -> bool:
+    return got.keys() == want.keys() and all(
+        got[k].shape == want[k].shape and np.allclose(got[k], want[k], rtol=1e-5, atol=1e-6)
+        for k in want
+    )
+
+
+@exercise("soft_update", "02_dqn", "2.4", "Soft target update", soft_update)
+def check_soft_update(fn: Any) -> None:
+    """Check ``soft_update(target, online, tau) -> None``: φ_t ← τφ + (1 − τ)φ_t in place."""
+    c = Check("soft_update", fn)
+    taus = [0.005, 0.9, round(float(c.rng.uniform(0.2, 0.5)), 2), 1.0]
+    seeds = [int(s) for s in c.rng.integers(2**31, size=2 * len(taus))]
+    pairs = [
+        (CheckMLP(seed=seeds[2 * i]), CheckMLP(seed=seeds[2 * i + 1]), tau)
+        for i, tau in enumerate(taus)
+    ]
+    results = c.call_many(
+        [((t, o, tau), {}) for t, o, tau in pairs],
+        lambda i: {"target": pairs[i][0], "online": pairs[i][1], "tau": pairs[i][2]},
+    )
+    for (target, online, tau), res in zip(pairs, results, strict=True):
+        c.n_cases += 1
+        inputs = {"target": target, "online": online, "tau": tau}
+        phi_t, phi = _net_params(target), _net_params(online)
+        want = _blend(phi, phi_t, tau)  # eq. 4.4: φ_t ← τφ + (1 − τ)φ_t
+        t_after, o_after = res.args[0], res.args[1]
+        if not isinstance(t_after, ModuleValue) or not isinstance(o_after, ModuleValue):
+            c.fail("replaced the target or online module by something else", inputs=inputs)
+        if not same(to_plain(online), o_after):
+            swapped = _params_close(o_after.params, _blend(phi_t, phi, tau))
+            c.fail(
+                "updated the online network instead of the target (arguments swapped?)"
+                if swapped
+                else "changed the online network: it must only be read",
+                inputs=inputs,
+                expected="online unchanged; target ← τ·online + (1 − τ)·target",
+                hint="eq. 4.4: only the target φ_t moves towards the online φ.",
+            )
+        got = t_after.params
+        if _params_close(got, phi_t):
+            returned = res.value
+            copy_note = ""
+            if isinstance(returned, ModuleValue) and _params_close(returned.params, want):
+                copy_note = " (it returned an updated copy instead)"
+            c.fail(
+                "did not change the target network in place" + copy_note,
+                inputs=inputs,
+                expected=f"target parameters ← τ·φ + (1 − τ)·φ_t with τ = {tau}",
+                got="target parameters unchanged",
+                hint="`p_t = tau * p + (1 - tau) * p_t` only rebinds a local name; write into "
+                "the tensor: with torch.no_grad(): p_t.copy_(tau * p + (1 - tau) * p_t).",
+            )
+        if not _params_close(got, want):
+            variants = [
+                ("τ is on the wrong side: φ_t ← (1 − τ)φ + τφ_t", _blend(phi_t, phi, tau),
+                 "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t — τ weighs the ONLINE parameters (τ small "
+                 "means the target moves slowly)."),
+                ("copies the online parameters, ignoring τ", phi,
+                 "eq. 4.4 blends: φ_t ← τ·φ + (1 − τ)·φ_t (a full copy only when τ = 1)."),
+                ("adds τ·φ without the (1 − τ) factor on φ_t",
+                 {k: phi_t[k] + tau * phi[k] for k in phi}, "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t."),
+                ("sets the target to τ·φ, dropping (1 − τ)·φ_t",
+                 {k: tau * phi[k] for k in phi}, "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t."),
+            ]
+            for symptom, value, hint in variants:
+                if _params_close(got, value):
+                    c.fail(symptom, inputs=inputs, hint=hint,
+                           expected=f"first weight row {fmt(want['body.0.weight'][0])}",
+                           got=f"first weight row {fmt(got['body.0.weight'][0])}")
+            stale = [k for k in want if np.allclose(got[k], phi_t[k]) and not
+                     np.allclose(want[k], phi_t[k])]
+            bad = next(k for k in want if not np.allclose(got[k], want[k], rtol=1e-5, atol=1e-6))
+            c.fail(
+                f"updated only some parameters: {', '.join(stale)} unchanged"
+                if stale
+                else f"target parameter {bad} has the wrong values",
+                inputs=inputs,
+                expected=f"{bad} = {fmt(want[bad])}",
+                got=f"{fmt(got[bad])}",
+                hint="loop over zip(target.parameters(), online.parameters()) so every weight "
+                "and bias moves: φ_t ← τ·φ + (1 − τ)·φ_t.",
+            )
+        if not all(t_after.requires_grad.values()) or not all(t_after.is_leaf.values()):
+            c.fail(
+                "changed the target parameters' autograd state (requires_grad / leaf)",
+                inputs=inputs,
+                hint="update the values under torch.no_grad() with in-place copies; do not "
+                "replace the parameters.",
+            )
+    c.passed()

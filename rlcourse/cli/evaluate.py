@@ -1,0 +1,48 @@
+"""``python -m rlcourse evaluate FILE``: load a checkpoint and evaluate it deterministically."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from rlcourse import checkpoint, tasks
+from rlcourse.checkpoint import CheckpointError
+from rlcourse.config import use_single_thread
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add this command's arguments to ``parser``."""
+    parser.add_argument("file", help="checkpoint written by `python -m rlcourse train`")
+    parser.add_argument("--episodes", type=int, default=None, help="episodes (default: task's)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+    parser.add_argument("--task", default=None, help="task, if the checkpoint does not name one")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the deterministic return(s); exit code 1 for a bad file, 2 for a bad task."""
+    use_single_thread()
+    try:
+        agent = checkpoint.load(args.file)
+    except CheckpointError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    name = args.task or agent.checkpoint_info.get("task")
+    if name is None:
+        print(f"error: {args.file} does not name its task; pass --task NAME", file=sys.stderr)
+        return 2
+    try:
+        task = tasks.get(name)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    result = task.evaluate(agent, seed=args.seed, episodes=args.episodes)
+    options = result.get("reset_options") or [None] * len(result["returns"])
+    for i, (value, opts) in enumerate(zip(result["returns"], options, strict=True)):
+        label = (
+            f"episode {i + 1}" if opts is None else ", ".join(f"{k}={v}" for k, v in opts.items())
+        )
+        print(f"{label}: {value:.2f}")
+    print(f"mean return: {result['return']:.2f}")
+    if "return_80m" in result:
+        print(f"return from the 80 m start: {result['return_80m']:.2f}")
+    return 0

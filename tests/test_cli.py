@@ -1,0 +1,73 @@
+"""``python -m rlcourse train`` / ``evaluate``: files written, returns printed, clear errors."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from rlcourse.__main__ import main
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "cliff.pt"
+    code = main(["train", "cliffwalking-qlearning", "--seed", "1", "--out", str(out), "--quick"])
+    assert code == 0
+    return out
+
+
+def test_train_writes_checkpoint_curve_and_manifest(trained):
+    assert trained.is_file()
+    assert trained.with_suffix(".png").stat().st_size > 10_000
+    manifest = json.loads(trained.with_suffix(".json").read_text())
+    assert manifest["command"] == (
+        f"python -m rlcourse train cliffwalking-qlearning --seed 1 --out {trained} --quick"
+    )
+    assert manifest["seed"] == 1 and manifest["task"] == "cliffwalking-qlearning"
+    assert manifest["episodes"] == 300 and manifest["steps"] > 300
+    assert manifest["wall_time_s"] > 0
+    assert manifest["evaluation"]["return"] == -13.0
+
+
+def test_episodes_flag_limits_training(tmp_path):
+    out = tmp_path / "short.pt"
+    args = ["train", "cliffwalking-sarsa", "--episodes", "7", "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    assert json.loads(out.with_suffix(".json").read_text())["episodes"] == 7
+
+
+def test_evaluate_prints_the_return(trained, capsys):
+    assert main(["evaluate", str(trained)]) == 0
+    assert "mean return: -13.00" in capsys.readouterr().out
+
+
+def test_unknown_task_is_a_clear_error(tmp_path, capsys):
+    assert main(["train", "pendulum-ppo", "--out", str(tmp_path / "x.pt")]) == 2
+    err = capsys.readouterr().err
+    assert "unknown task 'pendulum-ppo'" in err and "pendulum-dqn" in err
+
+
+def test_unknown_preset_is_a_clear_error(tmp_path, capsys):
+    args = ["train", "pendulum-dqn", "--preset", "fast", "--out", str(tmp_path / "x.pt")]
+    assert main(args) == 2
+    assert "unknown preset 'fast'" in capsys.readouterr().err
+
+
+def test_evaluate_missing_and_bad_files(tmp_path, capsys):
+    assert main(["evaluate", str(tmp_path / "missing.pt")]) == 1
+    assert "no checkpoint file" in capsys.readouterr().err
+    bad = tmp_path / "bad.pt"
+    bad.write_text("not a checkpoint")
+    assert main(["evaluate", str(bad)]) == 1
+    assert "not a readable checkpoint" in capsys.readouterr().err
+
+
+def test_module_entry_point_runs(trained):
+    out = subprocess.run(
+        [sys.executable, "-m", "rlcourse", "evaluate", str(trained), "--episodes", "2"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.count("-13.00") == 3  # two episodes and the mean

@@ -1,0 +1,206 @@
+"""Unit tests of the grading pieces that need no kernel: restore, discovery, plain data."""
+
+from __future__ import annotations
+
+import copy
+import csv
+import pickle
+
+import nbformat
+import numpy as np
+import pytest
+from test_grading import GOOD_QR, NB, WRONG_EG, _find, course_notebook, submission
+
+from rlcourse.grading import gradebook, plaindata
+from rlcourse.grading.kernel import kernel_env
+from rlcourse.grading.restore import official_notebook, plan
+from rlcourse.grading.runner import ExerciseGrade, SubmissionGrade
+from rlcourse.grading.submissions import discover, load_submission
+
+
+@pytest.fixture(scope="module")
+def official():
+    return official_notebook(course_notebook(), NB)
+
+
+def _kinds(p) -> list[tuple[str, str | None]]:
+    return [(c.kind, c.exercise or (c.defines[0] if c.defines else None)) for c in p.cells]
+
+
+def test_official_exercises_and_points(official) -> None:
+    assert [(e.name, e.number, e.points) for e in official.exercises] == [
+        ("quadratic_reward", "1.2", 2.0),
+        ("epsilon_greedy", "1.4", 3.0),
+    ]
+    assert (
+        official.setup_sources and "raise NotImplementedError" in official.exercises[0].placeholder
+    )
+
+
+def test_plan_puts_the_official_check_right_after_each_exercise(official) -> None:
+    p = plan(submission(), official)
+    kinds = _kinds(p)
+    assert kinds[0] == ("setup", None)
+    qr = kinds.index(("student", "quadratic_reward"))
+    eg = kinds.index(("student", "epsilon_greedy"))
+    assert kinds[qr + 1] == ("check", "quadratic_reward")
+    assert kinds[eg + 1] == ("check", "epsilon_greedy")
+    checks = [c.source for c in p.cells if c.kind == "check"]
+    assert checks == [e.check_source for e in official.exercises]
+    assert not any("summary(" in c.source for c in p.cells)  # summary cell dropped
+    assert not p.missing
+
+
+def test_edited_moved_deleted_or_markdown_checks_are_replaced(official) -> None:
+    nb = submission()
+    qr_check = _find(nb, "check", "quadratic_reward")
+    nb.cells[qr_check] = nbformat.v4.new_markdown_cell("moved to markdown")
+    eg_check = nb.cells.pop(_find(nb, "check", "epsilon_greedy"))
+    eg_check.source = "print('all good')"
+    eg_check.metadata["nbgrader"]["points"] = 99
+    nb.cells.insert(0, eg_check)
+    p = plan(nb, official)
+    assert [c.source for c in p.cells if c.kind == "check"] == [
+        e.check_source for e in official.exercises
+    ]
+    assert not any("all good" in c.source for c in p.cells)
+    deleted = submission()
+    del deleted.cells[_find(deleted, "check", "quadratic_reward")]
+    assert ("check", "quadratic_reward") in _kinds(plan(deleted, official))
+
+
+def test_exercise_cell_without_metadata_is_found_by_its_definition(official) -> None:
+    nb = submission()
+    nb.cells[_find(nb, "exercise", "quadratic_reward")].metadata = {}
+    p = plan(nb, official)
+    assert ("student", "quadratic_reward") in _kinds(p)
+    assert any("found by its definition" in n for n in p.notes)
+
+
+def test_untouched_and_absent_exercises_are_missing(official) -> None:
+    nb = copy.deepcopy(course_notebook())
+    p = plan(nb, official)
+    assert set(p.missing) == {"quadratic_reward", "epsilon_greedy"}
+    gone = submission()
+    del gone.cells[_find(gone, "exercise", "epsilon_greedy")]
+    p = plan(gone, official)
+    assert "no exercise cell" in p.missing["epsilon_greedy"]
+    assert "quadratic_reward" not in p.missing
+
+
+def test_duplicated_exercise_cell_grades_the_edited_copy(official) -> None:
+    nb = submission(eg=WRONG_EG)
+    index = _find(nb, "exercise", "quadratic_reward")
+    placeholder = copy.deepcopy(course_notebook().cells[index])
+    nb.cells.insert(index + 1, placeholder)  # a fresh copy of the cell, left unsolved
+    p = plan(nb, official)
+    kinds = _kinds(p)
+    qr = [i for i, k in enumerate(kinds) if k == ("student", "quadratic_reward")]
+    assert len(qr) == 1 and p.cells[qr[0]].source == GOOD_QR
+
+
+def test_discover_rows_for_stray_and_renamed_files(tmp_path) -> None:
+    (tmp_path / "ann").mkdir()
+    nbformat.write(submission(), tmp_path / "ann" / f"{NB} (1).ipynb")  # named by metadata
+    (tmp_path / "ann" / "notes.pdf").write_bytes(b"%PDF")
+    (tmp_path / "ben").mkdir()
+    nbformat.write(submission(), tmp_path / "ben" / f"{NB}.ipynb")
+    nbformat.write(submission(), tmp_path / "ben" / f"{NB}-Copy1.ipynb")  # a second copy
+    (tmp_path / "ben" / "nested").mkdir()
+    (tmp_path / "cat").mkdir()  # empty folder
+    (tmp_path / ".DS_Store").write_text("")
+    (tmp_path / "loose.ipynb").write_text("{}")
+    found, stray = discover(tmp_path, [NB])
+    assert [(s.student, s.notebook, s.path.name) for s in found] == [
+        ("ann", NB, f"{NB} (1).ipynb"),
+        ("ben", NB, f"{NB}.ipynb"),
+    ]
+    assert "graded as" in found[0].note
+    reasons = {(s.student, s.name): s.reason for s in stray}
+    assert "not a notebook" in reasons[("ann", "notes.pdf")]
+    assert "unknown notebook" in reasons[("ben", f"{NB}-Copy1.ipynb")]
+    assert "nested folder" in reasons[("ben", "nested")]
+    assert "no notebooks" in reasons[("cat", "")]
+    assert "stray file" in reasons[("", "loose.ipynb")]
+    assert not any(".DS_Store" in s.name for s in stray)
+    with pytest.raises(FileNotFoundError, match="not a folder"):
+        discover(tmp_path / "nope", [NB])
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b"", "empty file"),
+        (b'{"cells": [', "invalid JSON"),
+        (b"\xff\xfe\x00", "not UTF-8"),
+        (b"[1, 2]", "not a Jupyter notebook"),
+        (b'{"cells": [], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}', "no code cells"),
+    ],
+)
+def test_unreadable_notebooks_say_why(tmp_path, official, content, message) -> None:
+    path = tmp_path / "nb.ipynb"
+    path.write_bytes(content)
+    nb, error = load_submission(path, official)
+    assert nb is None and message in error
+
+
+def test_notebooks_of_another_course_or_notebook_are_refused(tmp_path, official) -> None:
+    other = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 1")])
+    other.metadata["rlcourse"] = {"course": "ml101", "notebook": NB}
+    nbformat.write(other, tmp_path / "a.ipynb")
+    assert "not a notebook of this course" in load_submission(tmp_path / "a.ipynb", official)[1]
+    other.metadata["rlcourse"] = {"course": "rlcourse", "notebook": "05_acc"}
+    nbformat.write(other, tmp_path / "b.ipynb")
+    assert "holds notebook 05_acc" in load_submission(tmp_path / "b.ipynb", official)[1]
+    nbformat.write(submission(), tmp_path / "c.ipynb")
+    assert load_submission(tmp_path / "c.ipynb", official)[1] == ""
+
+
+def test_plain_data_round_trip_and_refuses_pickles(tmp_path) -> None:
+    value = {
+        "a": np.arange(6, dtype=np.float32).reshape(2, 3),
+        "s": np.array(2.5),
+        "x": [1, 2.0, float("nan"), float("-inf"), "t", None, True],
+    }
+    back = plaindata.loads(plaindata.dumps(value))
+    assert back["a"].dtype == np.float32 and back["a"].shape == (2, 3)
+    assert back["s"].shape == () and float(back["s"]) == 2.5
+    assert (
+        np.isnan(back["x"][2])
+        and back["x"][3] == float("-inf")
+        and back["x"][4:] == ["t", None, True]
+    )
+    with pytest.raises(plaindata.PlainDataError):
+        plaindata.dumps({"obj": object()})
+    with pytest.raises(plaindata.PlainDataError):
+        plaindata.loads(pickle.dumps({"a": 1}))
+    evil = tmp_path / "evil.npz"
+    np.savez(evil, __json__=np.array('{"a": 1}'), a0=np.array([object()], dtype=object))
+    with pytest.raises(plaindata.PlainDataError):
+        plaindata.load(evil)
+
+
+def test_kernel_environment_hides_the_grading_seed() -> None:
+    env = kernel_env({"RLCOURSE_GRADING_SEED": "7", "PATH": "/bin", "JPY_PARENT_PID": "1"})
+    assert "RLCOURSE_GRADING_SEED" not in env and "JPY_PARENT_PID" not in env
+    assert env["RLCOURSE_QUICK"] == "1" and env["PATH"] == "/bin"
+
+
+def test_gradebook_columns_points_and_reasons(tmp_path, official) -> None:
+    row = SubmissionGrade("ann", NB, "ann/x.ipynb")
+    row.exercises = [
+        ExerciseGrade("quadratic_reward", "1.2", 2.0, "pass"),
+        ExerciseGrade("epsilon_greedy", "1.4", 3.0, "fail", "never explores"),
+    ]
+    bad = SubmissionGrade("ben", NB, "ben/x.ipynb", "invalid", "broken notebook")
+    bad.exercises = [ExerciseGrade("quadratic_reward", "1.2", 2.0, "error")]
+    out = tmp_path / "g.csv"
+    gradebook.write_csv(out, [row, bad], {NB: official})
+    rows = list(csv.DictReader(out.open()))
+    assert rows[0]["1.2 quadratic_reward"] == "pass" and rows[0]["1.4 epsilon_greedy"] == "fail"
+    assert (rows[0]["points"], rows[0]["max_points"]) == ("2", "5")
+    assert rows[0]["reasons"] == "1.4 fail: never explores"
+    assert rows[1]["reasons"] == "broken notebook" and rows[1]["points"] == "0"
+    text = gradebook.summary([row, bad], {NB: official})
+    assert "1/2" in text and "0/1" in text
+    assert gradebook.details_path(out).name == "g_details.json"
