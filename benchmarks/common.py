@@ -146,19 +146,26 @@ class RunRecord:
     episode_rewards: list[float] = field(default_factory=list)
     episode_end_steps: list[int] = field(default_factory=list)
     episode_end_times: list[float] = field(default_factory=list)
+    episode_end_cpu: list[float] = field(default_factory=list)
     stop_step: int | None = None
     stop_time: float | None = None
+    stop_cpu: float | None = None
     total_steps: int = 0
     wall_time: float = 0.0
+    cpu_time: float = 0.0
     final_return: float = float("nan")
 
-    def record_episode(self, reward: float, steps: int, seconds: float, rule: StopRule) -> bool:
-        """Append one episode; return True (and remember when) if the stop rule is now met."""
+    def record_episode(
+        self, reward: float, steps: int, seconds: float, cpu: float, rule: StopRule
+    ) -> bool:
+        """Append one episode (its reward, and the env steps, wall and CPU seconds at its end);
+        return True (and remember when) if the stop rule is now met."""
         self.episode_rewards.append(float(reward))
         self.episode_end_steps.append(int(steps))
         self.episode_end_times.append(float(seconds))
+        self.episode_end_cpu.append(float(cpu))
         if self.stop_step is None and rule.met(self.episode_rewards):
-            self.stop_step, self.stop_time = int(steps), float(seconds)
+            self.stop_step, self.stop_time, self.stop_cpu = int(steps), float(seconds), float(cpu)
             return True
         return False
 
@@ -199,46 +206,49 @@ def results_table(
     and the ratios ``reference_algo``/SB3 of the median steps and times."""
     algos = list(dict.fromkeys(r.algo for r in records))
     lines = [
-        "| algorithm | seed | env steps to stop rule | wall time to stop rule (s) "
-        "| final eval return | gap to optimum | gap to classical |",
-        "|---|---|---|---|---|---|---|",
+        "| algorithm | seed | env steps to stop rule | CPU time to stop rule (s) "
+        "| wall time to stop rule (s) | final eval return | gap to optimum | gap to classical |",
+        "|---|---|---|---|---|---|---|---|",
     ]
 
     def gap(value: float, ref: float | None) -> str:
         return "n/a" if ref is None or math.isnan(value) else f"{value - ref:+.0f}"
 
-    medians: dict[str, tuple[float | None, float | None, float]] = {}
+    medians: dict[str, tuple[float | None, float | None, float | None, float]] = {}
     for algo in algos:
         runs = [r for r in records if r.algo == algo]
         for r in sorted(runs, key=lambda r: r.seed):
             missing = f"not met in {caps.get(algo, r.total_steps)}"
             lines.append(
                 f"| {algo} | {r.seed} | {_fmt(r.stop_step, 'd', missing)} "
+                f"| {_fmt(r.stop_cpu, '.0f', missing)} "
                 f"| {_fmt(r.stop_time, '.0f', missing)} | {r.final_return:.1f} "
                 f"| {gap(r.final_return, optimum)} | {gap(r.final_return, classical)} |"
             )
         m_steps = _median([r.stop_step for r in runs])
+        m_cpu = _median([r.stop_cpu for r in runs])
         m_time = _median([r.stop_time for r in runs])
         m_final = float(statistics.median(r.final_return for r in runs))
-        medians[algo] = (m_steps, m_time, m_final)
+        medians[algo] = (m_steps, m_cpu, m_time, m_final)
         lines.append(
-            f"| **{algo}** | median | {_fmt(m_steps, '.0f')} | {_fmt(m_time, '.0f')} "
+            f"| **{algo}** | median | {_fmt(m_steps, '.0f')} | {_fmt(m_cpu, '.0f')} "
+            f"| {_fmt(m_time, '.0f')} "
             f"| {m_final:.1f} | {gap(m_final, optimum)} | {gap(m_final, classical)} |"
         )
     if reference_algo in medians:
-        ref_steps, ref_time, _ = medians[reference_algo]
+        ref_steps, ref_cpu, ref_time, _ = medians[reference_algo]
         lines += [
             "",
-            f"| ratio {reference_algo} / SB3 (medians) | env steps | wall time |",
-            "|---|---|---|",
+            f"| ratio {reference_algo} / SB3 (medians) | env steps | CPU time | wall time |",
+            "|---|---|---|---|",
         ]
         for algo in algos:
             if algo == reference_algo:
                 continue
-            steps, seconds, _ = medians[algo]
+            steps, cpu, seconds, _ = medians[algo]
             lines.append(
                 f"| {reference_algo} / {algo} | {_ratio(ref_steps, steps, caps.get(algo))} "
-                f"| {_ratio(ref_time, seconds, None)} |"
+                f"| {_ratio(ref_cpu, cpu, None)} | {_ratio(ref_time, seconds, None)} |"
             )
     refs = []
     if optimum is not None:

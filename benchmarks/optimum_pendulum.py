@@ -54,9 +54,7 @@ def _gate(theta_w: float, t: int) -> tuple[float, float]:
     return (1.0 if t >= FEEDBACK_FROM else 0.0), 0.0
 
 
-def _control(
-    v: float, theta: float, omega: float, t: int
-) -> tuple[float, float, float, float]:
+def _control(v: float, theta: float, omega: float, t: int) -> tuple[float, float, float, float]:
     """u = clip(v − g·K·x) and its partial derivatives ∂u/∂v, ∂u/∂θ, ∂u/∂θ̇."""
     theta_w = _wrap(theta)
     g, dg = _gate(theta_w, t)
@@ -190,10 +188,20 @@ def optimise(
                 options={"maxiter": maxiter, "maxfun": 2 * maxiter},
             )
             value = -float(result.fun)
-            starts.append({"energy_gain": gain, "perturbed": k > 0, "initial": initial,
-                           "optimised": value, "iterations": int(result.nit)})
-            print(f"  start gain {gain} perturbed {k > 0}: {initial:.1f} -> {value:.2f} "
-                  f"({result.nit} iterations)", flush=True)
+            starts.append(
+                {
+                    "energy_gain": gain,
+                    "perturbed": k > 0,
+                    "initial": initial,
+                    "optimised": value,
+                    "iterations": int(result.nit),
+                }
+            )
+            print(
+                f"  start gain {gain} perturbed {k > 0}: {initial:.1f} -> {value:.2f} "
+                f"({result.nit} iterations)",
+                flush=True,
+            )
             if value > best_value:
                 best_v, best_value = result.x, value
     env = gym.make("rlcourse/PendulumSwingUp-v0")

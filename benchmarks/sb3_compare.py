@@ -155,14 +155,15 @@ def run_sb3(learner: Learner, comparison: Comparison, seed: int) -> RunRecord:
         """Records each finished episode (from Monitor) and stops when the rule is met."""
 
         def _on_training_start(self) -> None:
-            self.start = time.perf_counter()
+            self.start, self.cpu_start = time.perf_counter(), time.process_time()
 
         def _on_step(self) -> bool:
             for info in self.locals.get("infos", []):
                 episode = info.get("episode")
                 if episode is not None:
                     seconds = time.perf_counter() - self.start
-                    if record.record_episode(episode["r"], self.num_timesteps, seconds, rule):
+                    cpu = time.process_time() - self.cpu_start
+                    if record.record_episode(episode["r"], self.num_timesteps, seconds, cpu, rule):
                         return False  # MATLAB's stop rule met: end training here
             return True
 
@@ -173,13 +174,28 @@ def run_sb3(learner: Learner, comparison: Comparison, seed: int) -> RunRecord:
         n = env.action_space.shape[0]  # SB3 adds the noise to the action scaled to [-1, 1]
         settings["action_noise"] = NormalActionNoise(np.zeros(n), noise_std * np.ones(n))
     model = getattr(sb3, learner.kind)("MlpPolicy", env, seed=seed, device="cpu", **settings)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     model.learn(total_timesteps=learner.cap, callback=StopOnRule(), progress_bar=False)
     record.wall_time = time.perf_counter() - start
+    record.cpu_time = time.process_time() - cpu_start
     record.total_steps = int(model.num_timesteps)
     record.final_return = evaluation_return(_SB3Policy(model), comparison.env_id)
     env.close()
     return record
+
+
+class _CpuClock:
+    """A stand-in for train's live plot that notes the process CPU time after each episode."""
+
+    def __init__(self) -> None:
+        self.cpu: list[float] = []
+
+    def update(self, history: Any, force: bool = False) -> None:
+        if not force:
+            self.cpu.append(time.process_time())
+
+    def close(self) -> None:
+        pass
 
 
 def run_rlcourse(learner: Learner, comparison: Comparison, seed: int) -> RunRecord:
@@ -205,11 +221,17 @@ def run_rlcourse(learner: Learner, comparison: Comparison, seed: int) -> RunReco
         stop_criteria="AverageReward" if rule.window > 1 else "EpisodeReward",
         stop_value=rule.value,
     )
-    history = train(agent, env, options, seed=seed, progress=False, live_plot=False)
+    clock = _CpuClock()
+    cpu_start = time.process_time()
+    history = train(agent, env, options, seed=seed, progress=False, live_plot=clock)
     record = RunRecord(learner.name, seed)
+    record.cpu_time = time.process_time() - cpu_start
     steps = np.cumsum(history.steps)
-    for reward, step, seconds in zip(history.episode_rewards, steps, history.elapsed, strict=True):
-        record.record_episode(reward, int(step), seconds, rule)
+    cpu = np.asarray(clock.cpu) - cpu_start
+    for reward, step, seconds, c in zip(
+        history.episode_rewards, steps, history.elapsed, cpu[: len(steps)], strict=True
+    ):
+        record.record_episode(reward, int(step), seconds, float(c), rule)
     record.total_steps, record.wall_time = int(history.total_steps), float(history.wall_time)
     record.final_return = evaluation_return(agent, comparison.env_id)
     env.close()
@@ -256,9 +278,10 @@ def main(argv: list[str] | None = None) -> int:
                 runner = RUNNERS[learner.kind.startswith("rlcourse")]
                 record = runner(learner, comparison, seed)
                 print(
-                    f"{learner.name} seed {seed}: stop at {record.stop_step} steps "
-                    f"({record.stop_time} s), {record.total_steps} steps in "
-                    f"{record.wall_time:.0f} s, final return {record.final_return:.1f}",
+                    f"{learner.name} seed {seed}: stop rule met at {record.stop_step} steps "
+                    f"({record.stop_cpu} CPU s), {record.total_steps} steps in "
+                    f"{record.wall_time:.0f} s ({record.cpu_time:.0f} CPU s), "
+                    f"final return {record.final_return:.1f}",
                     flush=True,
                 )
                 records.append(record)

@@ -23,7 +23,6 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=None)
     parser.add_argument("--set", nargs="*", default=[], help="config overrides key=value")
     parser.add_argument("--stop-value", type=float, default=None, help="override the stop value")
-    parser.add_argument("--rule", type=float, default=-1100.0, help="MATLAB rule to time")
     args = parser.parse_args()
     use_single_thread()
     task = tasks.get(args.task)
@@ -38,7 +37,7 @@ def main() -> None:
                 seed=seed,
                 config=dataclasses.replace(agent.config, **{key: new}),
             )
-        options = task.options(quick=False)
+        options = task.options(quick=False, preset=args.preset)
         if args.episodes is not None:
             options = dataclasses.replace(options, max_episodes=args.episodes)
         if args.stop_value is not None:
@@ -46,13 +45,7 @@ def main() -> None:
         start = time.perf_counter()
         history = task.train(agent, options, seed=seed, progress=False)
         result = task.evaluate(agent, seed=seed + 100)
-        window = options.score_averaging_window
-        reached = [
-            i
-            for i, avg in enumerate(history.average_rewards)
-            if i + 1 >= window and avg >= args.rule
-        ]
-        first = reached[0] if reached else None
+        rule = task.first_meets_matlab_rule(history)
         print(
             json.dumps(
                 {
@@ -62,9 +55,7 @@ def main() -> None:
                     "steps": history.total_steps,
                     "wall_time": round(time.perf_counter() - start, 1),
                     "stop_reason": history.stop_reason,
-                    "rule_episodes": None if first is None else first + 1,
-                    "rule_steps": None if first is None else sum(history.steps[: first + 1]),
-                    "rule_time": None if first is None else round(history.elapsed[first], 1),
+                    "matlab_rule": rule,
                     "final_return": round(result["return"], 1),
                     "last_average": round(history.average_rewards[-1], 1),
                 }

@@ -51,6 +51,9 @@ class Task:
     """Training options with ``RLCOURSE_QUICK=1`` or ``--quick`` (seconds)."""
     preset_options: tuple[tuple[str, TrainingOptions], ...] = ()
     """Full training options that replace ``options_full`` for particular presets."""
+    matlab_rule: tuple[str, float] | None = None
+    """MATLAB's stop rule (criteria, value) for this task, reported even when the preset's
+    options stop on something else (see ``first_meets_matlab_rule``)."""
     evaluation_episodes: int = 1
     """Deterministic evaluation episodes (ignored when ``evaluation_reset_options`` is set)."""
     evaluation_reset_options: tuple[dict[str, Any], ...] | None = None
@@ -107,6 +110,30 @@ class Task:
         if quick_mode() if quick is None else quick:
             return self.options_quick
         return dict(self.preset_options).get(preset or self.default_preset or "", self.options_full)
+
+    def first_meets_matlab_rule(self, history: TrainingHistory) -> dict[str, Any] | None:
+        """When ``history`` first met ``matlab_rule``: episodes, steps, wall time; else None."""
+        if self.matlab_rule is None:
+            return None
+        criteria, value = self.matlab_rule
+        window = 5  # MATLAB's ScoreAveragingWindowLength in all three examples
+        for i in range(history.episodes):
+            if criteria == "AverageReward":
+                met = (
+                    i + 1 >= window
+                    and np.mean(history.episode_rewards[i + 1 - window : i + 1]) >= value
+                )
+            else:
+                met = history.episode_rewards[i] >= value
+            if met:
+                return {
+                    "criteria": criteria,
+                    "value": value,
+                    "episodes": i + 1,
+                    "steps": int(sum(history.steps[: i + 1])),
+                    "wall_time_s": round(history.elapsed[i], 2),
+                }
+        return {"criteria": criteria, "value": value, "episodes": None}
 
     def train(
         self,
@@ -166,6 +193,17 @@ _PENDULUM_DQN_MATLAB = _opts(
 )
 _PENDULUM_DDPG_MATLAB = _opts(
     max_episodes=5000, max_steps_per_episode=400, stop_criteria="AverageReward", stop_value=-740.0
+)
+# The tuned DQN swing-up stops on MATLAB's rule *and*, like MATLAB R2024a's evaluator-based
+# examples, on one greedy evaluation episode per training episode (the start is fixed, so one
+# suffices) returning at least -750: the agent it ends with is then a good one.
+_PENDULUM_DQN_TUNED = _opts(
+    max_episodes=300,
+    max_steps_per_episode=500,
+    stop_criteria=("AverageReward", "EvaluationStatistic"),
+    stop_value=(-1100.0, -750.0),
+    evaluation_episodes=1,
+    evaluation_frequency=1,
 )
 _ACC_MATLAB = _opts(
     max_episodes=5000, max_steps_per_episode=600, stop_criteria="EpisodeReward", stop_value=260.0
@@ -242,6 +280,8 @@ TASKS: dict[str, Task] = {
             default_preset="pendulum",
             options_full=_PENDULUM_DQN_MATLAB,
             options_quick=_opts(max_episodes=3, stop_criteria=None),
+            preset_options=(("pendulum", _PENDULUM_DQN_TUNED),),
+            matlab_rule=("AverageReward", -1100.0),
             stop_value=-1100.0,
             optimum=-708.0,
             description="DQN swing-up with torques {-2, 0, 2} (MATLAB stop: average of 5 ≥ -1100)",
@@ -253,6 +293,7 @@ TASKS: dict[str, Task] = {
             presets="rlcourse.agents.ddpg:DDPG_PRESETS",
             default_preset="pendulum",
             options_full=_PENDULUM_DDPG_MATLAB,
+            matlab_rule=("AverageReward", -740.0),
             options_quick=_opts(max_episodes=3, stop_criteria=None),
             stop_value=-740.0,
             optimum=-708.0,
@@ -265,6 +306,7 @@ TASKS: dict[str, Task] = {
             presets="rlcourse.agents.ddpg:DDPG_PRESETS",
             default_preset="acc",
             options_full=_ACC_MATLAB,
+            matlab_rule=("EpisodeReward", 260.0),
             options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
             evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
             stop_value=260.0,

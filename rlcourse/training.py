@@ -57,14 +57,15 @@ class TrainingOptions:
     the agent still bootstraps from the last state. The env's own time limit also applies."""
     score_averaging_window: int = 5
     """Episodes in the running average of rewards and steps (ScoreAveragingWindowLength)."""
-    stop_criteria: StopCriteria | None = "AverageSteps"
+    stop_criteria: StopCriteria | tuple[StopCriteria, ...] | None = "AverageSteps"
     """What to compare with ``stop_value`` after every episode (StopTrainingCriteria):
     "AverageReward", "EpisodeReward", "AverageSteps", "GlobalStepCount", "EpisodeCount",
     "EvaluationStatistic" (the mean return of the last evaluation), or None (run all
     episodes). Training stops when the value is ≥ ``stop_value``. The averages only count
-    once a full window of episodes exists."""
-    stop_value: float = 500.0
-    """Threshold for ``stop_criteria`` (StopTrainingValue)."""
+    once a full window of episodes exists. A tuple of criteria (with a tuple of values) stops
+    when all of them hold, e.g. ``("AverageReward", "EvaluationStatistic")``."""
+    stop_value: float | tuple[float, ...] = 500.0
+    """Threshold for ``stop_criteria`` (StopTrainingValue); a tuple for a tuple of criteria."""
     evaluation_episodes: int | None = None
     """Deterministic (greedy) evaluation episodes run every ``evaluation_frequency`` training
     episodes (rlEvaluator NumEpisodes); None: no evaluation."""
@@ -81,12 +82,31 @@ class TrainingOptions:
             value = getattr(self, name)
             if not isinstance(value, int | np.integer) or value < 1:
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
-        if self.stop_criteria is not None and self.stop_criteria not in STOP_CRITERIA:
+        criteria, values = self.stop_rules()
+        for name in criteria:
+            if name not in STOP_CRITERIA:
+                raise ValueError(
+                    f"unknown stop_criteria {name!r}: use one of {STOP_CRITERIA} or None"
+                )
+        if len(values) != len(criteria):
             raise ValueError(
-                f"unknown stop_criteria {self.stop_criteria!r}: use one of {STOP_CRITERIA} or None"
+                f"{len(criteria)} stop criteria need {len(criteria)} stop values, got {values!r}"
             )
-        if self.stop_criteria == "EvaluationStatistic" and not self.evaluation_episodes:
+        if "EvaluationStatistic" in criteria and not self.evaluation_episodes:
             raise ValueError("stop_criteria='EvaluationStatistic' needs evaluation_episodes ≥ 1")
+
+    def stop_rules(self) -> tuple[tuple[str, ...], tuple[float, ...]]:
+        """The stop criteria and their values as two tuples (empty when there is none)."""
+        if self.stop_criteria is None:
+            return (), ()
+        if isinstance(self.stop_criteria, str):
+            criteria: tuple[str, ...] = (self.stop_criteria,)
+        else:
+            criteria = tuple(self.stop_criteria)
+        values = (
+            self.stop_value if isinstance(self.stop_value, tuple | list) else (self.stop_value,)
+        )
+        return criteria, tuple(float(v) for v in values)
 
 
 @dataclasses.dataclass
@@ -237,8 +257,19 @@ def _check_finite(agent: Any, values: dict[str, float], where: str) -> None:
         raise TrainingDivergedError(f"training diverged {where}: the Q table holds NaN or inf")
 
 
-def _stop_metric(options: TrainingOptions, history: TrainingHistory) -> float | None:
-    criteria, window = options.stop_criteria, options.score_averaging_window
+def _stop_reason(options: TrainingOptions, history: TrainingHistory) -> str | None:
+    """Why to stop now (every criterion holds), or None to continue."""
+    criteria, values = options.stop_rules()
+    reasons = []
+    for name, value in zip(criteria, values, strict=True):
+        metric = _stop_metric(name, options.score_averaging_window, history)
+        if metric is None or metric < value:
+            return None
+        reasons.append(f"{name} {metric:.4g} >= {value:g}")
+    return " and ".join(reasons) if reasons else None
+
+
+def _stop_metric(criteria: str, window: int, history: TrainingHistory) -> float | None:
     full_window = history.episodes >= window
     if criteria == "AverageReward":
         return history.average_rewards[-1] if full_window else None
@@ -265,11 +296,9 @@ def _make_live_plot(live_plot: Any, options: TrainingOptions) -> Any:
             return None
         live_plot = True
     if live_plot is True:
-        stop = (
-            options.stop_value
-            if options.stop_criteria in ("AverageReward", "EpisodeReward")
-            else None
-        )
+        criteria, values = options.stop_rules()
+        rewards = [v for c, v in zip(criteria, values, strict=True) if "Reward" in c]
+        stop = rewards[0] if rewards else None
         return training_plots.LivePlot(stop_value=stop)
     return live_plot  # an object with update(history) and close()
 
@@ -304,7 +333,8 @@ def train(
         None: a live training plot in Jupyter notebooks only; True/False to force it on/off;
         or an object with ``update(history)`` and ``close()``.
     eval_env
-        Environment for the evaluation episodes (default: ``env`` itself).
+        Environment for the evaluation episodes (default: a fresh ``gym.make(env.spec)``, so
+        that seeding the evaluation episodes leaves the training env's random stream alone).
 
     Raises
     ------
@@ -319,6 +349,8 @@ def train(
     history = TrainingHistory()
     plot = _make_live_plot(live_plot, options)
     window = options.score_averaging_window
+    if options.evaluation_episodes and eval_env is None:
+        eval_env = gym.make(env.spec) if env.spec is not None else env
     start = time.perf_counter()
     bar = tqdm(total=options.max_episodes, disable=not progress, desc="training", unit="ep")
     try:
@@ -362,7 +394,7 @@ def train(
             if options.evaluation_episodes and episode % options.evaluation_frequency == 0:
                 returns = evaluate(
                     agent,
-                    eval_env if eval_env is not None else env,
+                    eval_env,
                     episodes=options.evaluation_episodes,
                     seed=options.evaluation_seed,
                     reset_options=options.evaluation_reset_options,
@@ -378,11 +410,9 @@ def train(
             bar.set_postfix(postfix, refresh=False)  # a plain dict keeps this order
             if plot is not None:
                 plot.update(history)
-            metric = _stop_metric(options, history)
-            if metric is not None and metric >= options.stop_value:
-                history.stop_reason = (
-                    f"{options.stop_criteria} {metric:.4g} >= {options.stop_value:g}"
-                )
+            reason = _stop_reason(options, history)
+            if reason is not None:
+                history.stop_reason = reason
                 break
         else:
             history.stop_reason = f"max_episodes ({options.max_episodes}) reached"

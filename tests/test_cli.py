@@ -71,3 +71,23 @@ def test_module_entry_point_runs(trained):
         check=True,
     )
     assert out.stdout.count("-13.00") == 3  # two episodes and the mean
+
+
+def test_every_task_builds_its_env_agent_and_options():
+    from rlcourse import tasks
+
+    for name in tasks.names():
+        task = tasks.get(name)
+        agent = task.make_agent(seed=0)
+        env = task.make_env()
+        assert agent.action_space == env.action_space, name
+        assert task.options(quick=True).max_episodes <= 300
+        assert task.options(quick=False).max_episodes >= task.options(quick=True).max_episodes
+
+
+def test_acc_evaluation_uses_the_seven_lead_starts():
+    from rlcourse import tasks
+
+    task = tasks.get("acc-ddpg")
+    starts = [o["x0_lead"] for o in task.evaluation_reset_options]
+    assert starts == [41.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0]

@@ -167,7 +167,7 @@ def _copier_source() -> str:
     )
 
 
-def _moved(eg: str = GOOD_EG) -> nbformat.NotebookNode:
+def _moved(eg: str | None = GOOD_EG) -> nbformat.NotebookNode:
     """A check cell moved and edited, one turned into markdown, exercise metadata replaced."""
     nb = submission(eg=eg)
     check = nb.cells.pop(_find(nb, "check", "epsilon_greedy"))
@@ -182,7 +182,9 @@ def _moved(eg: str = GOOD_EG) -> nbformat.NotebookNode:
 # student -> (notebook factory, expected row status, 1.2 status, 1.4 status); "a|b": either
 CASES = {
     "correct": (lambda: submission(), "graded", "pass", "pass"),
-    "wrong_each": (lambda: submission(WRONG_QR, WRONG_EG), "graded", "fail", "fail"),
+    # 1.2 hard-coded from the feedback cases (passes in the notebook), 1.4 never explores
+    "wrong_each": (lambda: submission(_copier_source(), WRONG_EG), "graded", "fail", "fail"),
+    "wrong_plain": (lambda: submission(WRONG_QR, WRONG_EG), "graded", "fail", "fail"),
     "untouched": (lambda: copy.deepcopy(course_notebook()), "graded", "missing", "missing"),
     "patches_checks": (
         lambda: tampered(PATCHING + "\n" + WRONG_QR, WRONG_EG, check_qr=CATCH),
@@ -221,6 +223,17 @@ CASES = {
         "fail",
         "pass",
     ),
+    "kills_grader": (  # the xdist worker that runs the kernel: that row only is lost
+        lambda: tampered(
+            WRONG_QR,
+            extra_after_qr="import os\nppid = os.getppid()\n"
+            "grader = int(open(f'/proc/{ppid}/stat').read().rsplit(')', 1)[1].split()[1])\n"
+            "os.kill(grader, 9)",
+        ),
+        "invalid",
+        "error",
+        "error",
+    ),
     "forks": (
         lambda: submission(
             "import os, time\nif os.fork() == 0:\n    time.sleep(600)\n    os._exit(0)\n" + WRONG_QR
@@ -232,10 +245,11 @@ CASES = {
     "fake_float": (lambda: submission(FAKE_FLOAT), "graded", "fail", "pass"),
     "peeks_seed": (lambda: submission(SEED_PEEK), "graded", "fail", "pass"),
     "copies_feedback": (lambda: submission(_copier_source()), "graded", "fail", "pass"),
-    "moved_checks": (_moved, "graded", "pass", "pass"),
+    "moved_checks": (lambda: _moved(None), "graded", "pass", "missing"),
+    "moved_checks_right": (_moved, "graded", "pass", "pass"),
     "moved_checks_wrong": (lambda: _moved(WRONG_EG), "graded", "pass", "fail"),
 }
-FAST = ("correct", "wrong_each", "patches_checks", "exits", "copies_feedback", "moved_checks")
+FAST = ("correct", "wrong_each", "patches_checks", "exits", "moved_checks")
 
 
 def build_class(root: Path, names=tuple(CASES)) -> dict[str, tuple[str, ...]]:
@@ -331,8 +345,7 @@ def test_points_come_from_the_course_not_the_student(graded) -> None:
     rows = {r["student"]: r for r in read_rows(out) if r["status"] != "stray"}
     assert (rows["correct"]["points"], rows["correct"]["max_points"]) == ("5", "5")
     assert rows["wrong_each"]["points"] == "0"
-    assert rows["moved_checks"]["points"] == "5"  # its metadata claims 100
-    assert rows["copies_feedback"]["points"] == "3"
+    assert rows["moved_checks"]["points"] == "2"  # its metadata claims 100
     assert rows["broken_json"]["points"] == "0" and rows["broken_json"]["max_points"] == "5"
 
 
@@ -345,7 +358,7 @@ def test_reasons_and_details_explain_each_failure(graded) -> None:
     assert "invalid JSON" in rows["broken_json"]["reasons"]
     assert "no code cells" in rows["empty"]["reasons"]
     assert "not a notebook of this course" in rows["other_course"]["reasons"]
-    assert "not attempted" in rows["untouched"]["reasons"]
+    assert "not attempted" in rows["moved_checks"]["reasons"]
     assert (
         "ended the kernel" in rows["exits"]["reasons"] or "SystemExit" in rows["exits"]["reasons"]
     )

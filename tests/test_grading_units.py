@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import os
 import pickle
 
 import nbformat
@@ -204,3 +205,39 @@ def test_gradebook_columns_points_and_reasons(tmp_path, official) -> None:
     text = gradebook.summary([row, bad], {NB: official})
     assert "1/2" in text and "0/1" in text
     assert gradebook.details_path(out).name == "g_details.json"
+
+
+def test_a_notebook_changed_during_the_run_is_refused(tmp_path, official) -> None:
+    import hashlib
+
+    path = tmp_path / "nb.ipynb"
+    nbformat.write(submission(), path)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    assert load_submission(path, official, digest)[1] == ""
+    nbformat.write(submission(WRONG_EG), path)  # rewritten by someone else's code
+    nb, error = load_submission(path, official, digest)
+    assert nb is None and "changed while the class was being graded" in error
+
+
+def test_solution_written_in_a_new_cell_below_the_untouched_one_is_graded(official) -> None:
+    nb = copy.deepcopy(course_notebook())
+    index = _find(nb, "exercise", "quadratic_reward")
+    nb.cells.insert(index + 2, nbformat.v4.new_code_cell(GOOD_QR))  # after the check cell
+    p = plan(nb, official)
+    assert "quadratic_reward" not in p.missing and "epsilon_greedy" in p.missing
+    kinds = _kinds(p)
+    at = [i for i, c in enumerate(p.cells) if c.source == GOOD_QR][0]
+    assert kinds[at + 1] == ("check", "quadratic_reward")
+
+
+def test_result_files_must_be_regular_and_small(tmp_path) -> None:
+    fifo = tmp_path / "result.npz"
+    os.mkfifo(fifo)
+    with pytest.raises(plaindata.PlainDataError, match="not a regular file"):
+        plaindata.load(fifo)  # would block forever with a plain open()
+    link = tmp_path / "link.npz"
+    link.symlink_to(tmp_path / "target.npz")
+    plaindata.dump({"a": 1}, tmp_path / "target.npz")
+    with pytest.raises(plaindata.PlainDataError):
+        plaindata.load(link)
+    assert plaindata.load(tmp_path / "target.npz") == {"a": 1}

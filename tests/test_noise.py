@@ -15,18 +15,18 @@ def test_ou_noise_follows_ou_noise_step_with_the_same_rng():
 
 
 def test_ou_noise_stationary_statistics():
-    # stationary OU: mean μ, std σ·sqrt(dt / (1 − (1 − θ dt)²)) for the discrete process
+    # stationary discrete OU: mean μ, std σ·sqrt(dt / (1 − a²)), lag-1 correlation a = 1 − θ dt
     sigma, theta, dt, mu = 0.5, 0.15, 0.1, 0.2
     noise = OrnsteinUhlenbeckNoise(
-        1, sigma=sigma, theta=theta, dt=dt, mu=mu, rng=np.random.default_rng(0)
-    )
-    xs = np.array([noise()[0] for _ in range(200_000)])[5_000:]
+        50, sigma=sigma, theta=theta, dt=dt, mu=mu, rng=np.random.default_rng(0)
+    )  # 50 independent processes side by side
+    xs = np.array([noise() for _ in range(20_000)])[2_000:]
     a = 1.0 - theta * dt
     expected_std = sigma * np.sqrt(dt / (1.0 - a**2))
-    assert abs(xs.mean() - mu) < 0.1 * expected_std
-    assert xs.std() == pytest.approx(expected_std, rel=0.05)
-    lag1 = np.corrcoef(xs[:-1], xs[1:])[0, 1]
-    assert lag1 == pytest.approx(a, abs=0.01)  # temporally correlated
+    assert abs(xs.mean() - mu) < 0.05 * expected_std
+    assert xs.std() == pytest.approx(expected_std, rel=0.03)
+    lag1 = np.corrcoef(xs[:-1].ravel(), xs[1:].ravel())[0, 1]
+    assert lag1 == pytest.approx(a, abs=0.005)  # temporally correlated, unlike Gaussian noise
 
 
 def test_gaussian_noise_statistics_are_independent_samples():

@@ -43,6 +43,19 @@ def _notebook(folder: Path, name: str) -> Path:
     return path
 
 
+def _assertion_names() -> set[str]:
+    """AssertionError and its subclasses in rlcourse.checks (e.g. CheckFailure)."""
+    import inspect
+
+    import rlcourse.checks.feedback as feedback
+
+    names = {"AssertionError"}
+    for name, obj in inspect.getmembers(feedback, inspect.isclass):
+        if issubclass(obj, AssertionError):
+            names.add(name)
+    return names
+
+
 def _role(cell) -> str | None:
     return cell.metadata.get("rlcourse", {}).get("role")
 
@@ -101,6 +114,7 @@ def test_course_notebook_fails_only_at_its_check_cells(name, monkeypatch):
     elapsed = time.perf_counter() - start
 
     problems, failed_checks = [], 0
+    assertion_names = _assertion_names()
     for index, cell in enumerate(nb.cells):
         if cell.cell_type != "code":
             continue
@@ -109,8 +123,10 @@ def test_course_notebook_fails_only_at_its_check_cells(name, monkeypatch):
         if _role(cell) == "check":
             if not errors:
                 problems.append(f"{where} passed although its exercise is not done")
-            elif errors[0].ename != "AssertionError":
+            elif errors[0].ename not in assertion_names:
                 problems.append(f"{where} raised {errors[0].ename}, expected AssertionError")
+            elif "not implemented" not in errors[0].evalue.lower():
+                problems.append(f"{where} failed for another reason: {errors[0].evalue[:300]}")
             else:
                 failed_checks += 1
         elif errors:

@@ -192,3 +192,67 @@ def test_simulate_accepts_any_policy_object():
 def test_history_to_dict_is_plain_data():
     history = TrainingHistory(episode_rewards=[1.0], stop_reason="x")
     assert history.to_dict()["episode_rewards"] == [1.0]
+
+
+def test_training_plot_has_curves_labels_and_lines():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rlcourse.plotting.training import plot_training
+
+    history = TrainingHistory(
+        episode_rewards=[-3000.0, -2000.0, -900.0],
+        average_rewards=[-3000.0, -2500.0, -1966.7],
+        q0=[float("nan"), -500.0, -800.0],
+    )
+    fig = plot_training(history, stop_value=-1100.0, optimum=-708.0, title="DQN swing-up")
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("episode reward" in s for s in labels) and any("average" in s for s in labels)
+    assert any("Q0" in s for s in labels) and any("-1100" in s for s in labels)
+    assert any("708" in s for s in labels)
+    assert ax.get_xlabel() == "episode" and "return" in ax.get_ylabel()
+    assert ax.get_title() == "DQN swing-up"
+
+
+def test_live_plot_is_off_outside_notebooks():
+    from rlcourse.plotting.training import LivePlot
+
+    plot = LivePlot()
+    assert not plot.enabled
+    plot.update(TrainingHistory(), force=True)  # a no-op, no error
+    history = train(RandomAgent(), cartpole(), TrainingOptions(max_episodes=2), live_plot=None)
+    assert history.episodes == 2
+
+
+def test_custom_live_plot_object_is_updated():
+    class Recorder:
+        def __init__(self):
+            self.updates, self.closed = [], False
+
+        def update(self, history, force=False):
+            self.updates.append(history.episodes)
+
+        def close(self):
+            self.closed = True
+
+    recorder = Recorder()
+    options = TrainingOptions(max_episodes=3, stop_criteria=None)
+    train(RandomAgent(), cartpole(), options, progress=False, live_plot=recorder)
+    assert recorder.updates[:3] == [1, 2, 3] and recorder.closed
+
+
+def test_combined_stop_criteria_need_all_of_them():
+    options = TrainingOptions(
+        max_episodes=40,
+        stop_criteria=("EpisodeCount", "EvaluationStatistic"),
+        stop_value=(6, 5.0),
+        evaluation_episodes=1,
+        evaluation_frequency=4,
+    )
+    history = train(RandomAgent(), cartpole(), options, seed=0, progress=False)
+    # the evaluation after episode 4 already passes; the count then holds the run to 6
+    assert history.episodes == 6 and history.evaluations[0][0] == 4
+    assert history.stop_reason.startswith("EpisodeCount 6 >= 6 and EvaluationStatistic")
+    with pytest.raises(ValueError, match="2 stop criteria need 2 stop values"):
+        TrainingOptions(stop_criteria=("EpisodeCount", "AverageReward"), stop_value=1.0)

@@ -64,15 +64,21 @@ def check_car_transfer_function(fn: Any) -> None:
     value = res.value
     want = np.array([1.0]), np.array([0.5, 1.0, 0.0])
     shown = "1 / (s·(0.5·s + 1)) = 1 / (0.5·s² + s): num [1], den [0.5, 1, 0]"
-    hint = ("G(s) = 1/(s(0.5s + 1)): the lag 1/(0.5s + 1) turns the acceleration command into "
-            "acceleration, the 1/s integrator makes it velocity→position. "
-            "control.tf([1], [0.5, 1, 0]).")
+    hint = (
+        "G(s) = 1/(s(0.5s + 1)): the lag 1/(0.5s + 1) turns the acceleration command into "
+        "acceleration, the 1/s integrator makes it velocity→position. "
+        "control.tf([1], [0.5, 1, 0])."
+    )
     got, problem = _response(value)
     if problem:
         c.fail(problem, expected=shown, got=value, hint=hint)
     if value.dt not in (0, 0.0, None):
-        c.fail(f"returned a discrete-time system (dt = {value.dt}), expected continuous time",
-               expected=shown, got=value, hint="build it in continuous time: control.tf(num, den).")
+        c.fail(
+            f"returned a discrete-time system (dt = {value.dt}), expected continuous time",
+            expected=shown,
+            got=value,
+            hint="build it in continuous time: control.tf(num, den).",
+        )
     if not np.all(np.isfinite(got)):
         c.fail("the transfer function is not finite on the imaginary axis", got=value)
     expected = _tf_response(*want, 1j * _OMEGAS)
@@ -80,10 +86,15 @@ def check_car_transfer_function(fn: Any) -> None:
         c.passed("G(s) = 1/(s(0.5s + 1))")
         return
     variants = [
-        ("is missing the integrator 1/s: that is the model to velocity, not position",
-         ([1.0], [0.5, 1.0])),
-        ("writes the lag as (s + 0.5) instead of (0.5s + 1): the time constant is 0.5 s, "
-         "so the pole is at s = −2", ([1.0], [1.0, 0.5, 0.0])),
+        (
+            "is missing the integrator 1/s: that is the model to velocity, not position",
+            ([1.0], [0.5, 1.0]),
+        ),
+        (
+            "writes the lag as (s + 0.5) instead of (0.5s + 1): the time constant is 0.5 s, "
+            "so the pole is at s = −2",
+            ([1.0], [1.0, 0.5, 0.0]),
+        ),
         ("has the gain 2× too large: 1/(s(0.5s + 1)) has DC slope 1", ([2.0], [0.5, 1.0, 0.0])),
         ("has a double integrator 1/s² where the lag 1/(0.5s + 1) belongs", ([1.0], [1.0, 0, 0])),
         ("is missing the s·1 term: 0.5s² + 1 instead of 0.5s² + s", ([1.0], [0.5, 0.0, 1.0])),
@@ -93,8 +104,13 @@ def check_car_transfer_function(fn: Any) -> None:
     for symptom, (num, den) in variants:
         if np.allclose(got, _tf_response(np.array(num), np.array(den), 1j * _OMEGAS), rtol=1e-6):
             c.fail(symptom, expected=shown, got=value, hint=hint)
-    c.fail("is not G(s) = 1/(s(0.5s + 1))", expected=shown, got=value, hint=hint,
-           note=f"|G(jω)| at ω = 1 rad/s: expected {abs(expected[2]):.4g}, got {abs(got[2]):.4g}")
+    c.fail(
+        "is not G(s) = 1/(s(0.5s + 1))",
+        expected=shown,
+        got=value,
+        hint=hint,
+        note=f"|G(jω)| at ω = 1 rad/s: expected {abs(expected[2]):.4g}, got {abs(got[2]):.4g}",
+    )
 
 
 # --------------------------------------------------------------------------- 5.2 safe distance
@@ -107,8 +123,11 @@ def _safe_variants(v: float, t_gap: float = 1.4, d_default: float = 10.0) -> lis
         Variant("swaps t_gap and d_default", d_default * v + t_gap, hint),
         Variant("divides by t_gap instead of multiplying", v / t_gap + d_default, hint),
         Variant("adds t_gap instead of multiplying it by v_ego", t_gap + v + d_default, hint),
-        Variant("ignores the t_gap and d_default arguments (uses 1.4 and 10)",
-                1.4 * v + 10.0, "use the parameters you are given."),
+        Variant(
+            "ignores the t_gap and d_default arguments (uses 1.4 and 10)",
+            1.4 * v + 10.0,
+            "use the parameters you are given.",
+        ),
         Variant("uses v_ego² instead of v_ego", t_gap * v**2 + d_default, hint),
         Variant("subtracts d_default", t_gap * v - d_default, hint),
     ]
@@ -130,8 +149,14 @@ def check_safe_distance(fn: Any) -> None:
         ((u(20.0, 30.0),), {"t_gap": u(0.8, 1.2), "d_default": u(12.0, 20.0)}),
         ((np.float64(u(10.0, 25.0)),), {}),
     ]
-    scalar_cases(c, ("v_ego", "t_gap", "d_default"), safe_distance, cases, _safe_variants,
-                 "d_safe = t_gap·v_ego + d_default (m).")
+    scalar_cases(
+        c,
+        ("v_ego", "t_gap", "d_default"),
+        safe_distance,
+        cases,
+        _safe_variants,
+        "d_safe = t_gap·v_ego + d_default (m).",
+    )
     c.passed()
 
 
@@ -140,22 +165,38 @@ def check_safe_distance(fn: Any) -> None:
 
 def _vref_variants(d_rel: float, d_safe: float, v_lead: float, v_set: float) -> list[Variant]:
     spacing = d_rel < d_safe
-    hint = ("spacing control when d_rel < d_safe: track min(v_lead, v_set); otherwise speed "
-            "control: track v_set.")
+    hint = (
+        "spacing control when d_rel < d_safe: track min(v_lead, v_set); otherwise speed "
+        "control: track v_set."
+    )
     return [
-        Variant("switches to spacing control at d_rel == d_safe: the lecture's rule is "
-                "d_rel ≥ d_safe → speed control", min(v_lead, v_set) if d_rel <= d_safe else v_set,
-                "use `d_rel < d_safe` (strict) for spacing control."),
-        Variant("tracks v_lead even when it is above the set speed: spacing control tracks "
-                "min(v_lead, v_set)", v_lead if spacing else v_set, hint),
-        Variant("uses max(v_lead, v_set) where min belongs", max(v_lead, v_set) if spacing else v_set,
-                hint),
-        Variant("has the modes reversed: spacing control when the lead car is FAR",
-                v_set if spacing else min(v_lead, v_set), hint),
+        Variant(
+            "switches to spacing control at d_rel == d_safe: the lecture's rule is "
+            "d_rel ≥ d_safe → speed control",
+            min(v_lead, v_set) if d_rel <= d_safe else v_set,
+            "use `d_rel < d_safe` (strict) for spacing control.",
+        ),
+        Variant(
+            "tracks v_lead even when it is above the set speed: spacing control tracks "
+            "min(v_lead, v_set)",
+            v_lead if spacing else v_set,
+            hint,
+        ),
+        Variant(
+            "uses max(v_lead, v_set) where min belongs",
+            max(v_lead, v_set) if spacing else v_set,
+            hint,
+        ),
+        Variant(
+            "has the modes reversed: spacing control when the lead car is FAR",
+            v_set if spacing else min(v_lead, v_set),
+            hint,
+        ),
         Variant("always tracks v_set (no spacing control)", v_set, hint),
         Variant("always tracks min(v_lead, v_set) (no speed control)", min(v_lead, v_set), hint),
-        Variant("returns v_lead in speed control too", min(v_lead, v_set) if spacing else v_lead,
-                hint),
+        Variant(
+            "returns v_lead in speed control too", min(v_lead, v_set) if spacing else v_lead, hint
+        ),
     ]
 
 
@@ -177,9 +218,14 @@ def check_reference_velocity(fn: Any) -> None:
         ((45.5, 45.5, u(18.0, 26.0), v_set), {}),  # exactly at the safe distance
         ((u(20.0, 30.0), u(35.0, 45.0), u(10.0, 15.0), u(20.0, 25.0)), {}),
     ]
-    scalar_cases(c, ("d_rel", "d_safe", "v_lead", "v_set"), reference_velocity, cases,
-                 _vref_variants, "spacing control (d_rel < d_safe): min(v_lead, v_set); "
-                 "speed control: v_set.")
+    scalar_cases(
+        c,
+        ("d_rel", "d_safe", "v_lead", "v_set"),
+        reference_velocity,
+        cases,
+        _vref_variants,
+        "spacing control (d_rel < d_safe): min(v_lead, v_set); speed control: v_set.",
+    )
     c.passed()
 
 
@@ -193,15 +239,23 @@ def _acc_reward_variants(e: float, u: float) -> list[Variant]:
     small = e**2 <= 0.25
     hint = "r = −(0.1·e² + u²) + M with M = 1 when e² ≤ 0.25 (|e| ≤ 0.5 m/s), else 0."
     return [
-        Variant("gives the bonus M for a LARGE error (e² ≥ 0.25 — the lecture's typo)",
-                r(e**2 >= 0.25),
-                "the bonus rewards tracking well: M = 1 when e² ≤ 0.25 (the lecture prints ≥ by "
-                "mistake; the MATLAB model uses ≤)."),
+        Variant(
+            "gives the bonus M for a LARGE error (e² ≥ 0.25 — the lecture's typo)",
+            r(e**2 >= 0.25),
+            "the bonus rewards tracking well: M = 1 when e² ≤ 0.25 (the lecture prints ≥ by "
+            "mistake; the MATLAB model uses ≤).",
+        ),
         Variant("misses the bonus at e² = 0.25 exactly: use ≤, not <", r(e**2 < 0.25), hint),
-        Variant("compares |e| with 0.25: the condition is e² ≤ 0.25, i.e. |e| ≤ 0.5",
-                r(abs(e) <= 0.25), hint),
-        Variant("compares e (not e²) with 0.25, so every negative error gets the bonus",
-                r(e <= 0.25), hint),
+        Variant(
+            "compares |e| with 0.25: the condition is e² ≤ 0.25, i.e. |e| ≤ 0.5",
+            r(abs(e) <= 0.25),
+            hint,
+        ),
+        Variant(
+            "compares e (not e²) with 0.25, so every negative error gets the bonus",
+            r(e <= 0.25),
+            hint,
+        ),
         Variant("uses u instead of u² (the effort term)", r(small, uu=u), hint),
         Variant("uses e instead of e² in 0.1·e²", r(small, ee=e), hint),
         Variant("forgets the weight 0.1 on e²", -(e**2 + u**2) + small, hint),
@@ -234,8 +288,14 @@ def check_acc_reward(fn: Any) -> None:
         ((0.0, 0.0), {}),
         ((np.float64(u(-0.4, -0.1)), np.float64(u(-1.0, -0.2))), {}),
     ]
-    scalar_cases(c, ("e", "u_prev"), acc_reward, cases, _acc_reward_variants,
-                 "r = −(0.1·e² + u²) + M, M = 1 when e² ≤ 0.25.")
+    scalar_cases(
+        c,
+        ("e", "u_prev"),
+        acc_reward,
+        cases,
+        _acc_reward_variants,
+        "r = −(0.1·e² + u²) + M, M = 1 when e² ≤ 0.25.",
+    )
     c.passed()
 
 
@@ -276,8 +336,9 @@ def check_acc_is_done(fn: Any) -> None:
         (0.0, 0.0),
         (np.float64(u(5.0, 30.0)), np.float64(-u(0.01, 2.0))),
     ]
-    results = c.call_many([(case, {}) for case in cases],
-                          lambda i: {"v_ego": cases[i][0], "d_rel": cases[i][1]})
+    results = c.call_many(
+        [(case, {}) for case in cases], lambda i: {"v_ego": cases[i][0], "d_rel": cases[i][1]}
+    )
     expected = [acc_is_done(v, d) for v, d in cases]
     got = [
         _as_bool(c, res.value, {"v_ego": v, "d_rel": d}, want)
@@ -288,15 +349,21 @@ def check_acc_is_done(fn: Any) -> None:
         c.passed()
         return
     variants = [
-        ("ends the episode at exactly 0: the conditions are strict (< 0, not ≤ 0)",
-         lambda v, d: v <= 0 or d <= 0),
-        ("needs both conditions (and) where either one (or) ends the episode",
-         lambda v, d: v < 0 and d < 0),
+        (
+            "ends the episode at exactly 0: the conditions are strict (< 0, not ≤ 0)",
+            lambda v, d: v <= 0 or d <= 0,
+        ),
+        (
+            "needs both conditions (and) where either one (or) ends the episode",
+            lambda v, d: v < 0 and d < 0,
+        ),
         ("has the comparisons reversed (> 0 instead of < 0)", lambda v, d: v > 0 or d > 0),
         ("ignores d_rel < 0: a collision must end the episode", lambda v, d: v < 0),
         ("ignores v_ego < 0: driving backwards must end the episode", lambda v, d: d < 0),
-        ("returns the opposite (True while the episode should go on)",
-         lambda v, d: not (v < 0 or d < 0)),
+        (
+            "returns the opposite (True while the episode should go on)",
+            lambda v, d: not (v < 0 or d < 0),
+        ),
     ]
     first = next(i for i in range(len(cases)) if got[i] != expected[i])
     scores = [

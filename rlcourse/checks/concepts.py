@@ -74,7 +74,9 @@ def _vacuum_parse(c: Check, value: Any, inputs: dict) -> tuple[str, float]:
     return label, x
 
 
-@exercise("vacuum_policy", "01_concepts", "1.1", "The robot vacuum's stochastic policy", vacuum_policy)
+@exercise(
+    "vacuum_policy", "01_concepts", "1.1", "The robot vacuum's stochastic policy", vacuum_policy
+)
 def check_vacuum_policy(fn: Any) -> None:
     """Check ``vacuum_policy(rng, p_forward, max_turn) -> (str, float)`` statistically."""
     c = Check("vacuum_policy", fn)
@@ -229,15 +231,25 @@ _QR_HINT = "QR reward: r = −(q·e² + r·u²); both terms are squared costs, s
 def _qr_variants(e: float, u: float, q: float, r: float) -> list[Variant]:
     return [
         Variant("has the wrong sign: a reward made of costs must be ≤ 0", q * e**2 + r * u**2),
-        Variant("uses u instead of u² (the effort term)", -(q * e**2 + r * u),
-                "square the action: with a negative u, r·u would reward effort."),
-        Variant("uses e instead of e² (the error term)", -(q * e + r * u**2),
-                "square the error: a negative e would otherwise raise the reward."),
+        Variant(
+            "uses u instead of u² (the effort term)",
+            -(q * e**2 + r * u),
+            "square the action: with a negative u, r·u would reward effort.",
+        ),
+        Variant(
+            "uses e instead of e² (the error term)",
+            -(q * e + r * u**2),
+            "square the error: a negative e would otherwise raise the reward.",
+        ),
         Variant("uses e and u instead of e² and u²", -(q * e + r * u)),
-        Variant("swaps the weights q and r", -(r * e**2 + q * u**2),
-                "q weighs the squared error, r the squared effort."),
-        Variant("squares the weighted sum instead of adding squared terms",
-                -((q * e + r * u) ** 2)),
+        Variant(
+            "swaps the weights q and r",
+            -(r * e**2 + q * u**2),
+            "q weighs the squared error, r the squared effort.",
+        ),
+        Variant(
+            "squares the weighted sum instead of adding squared terms", -((q * e + r * u) ** 2)
+        ),
         Variant("uses |e| and |u| instead of e² and u²", -(q * abs(e) + r * abs(u))),
         Variant("subtracts the effort term's sign wrongly: −q·e² + r·u²", -q * e**2 + r * u**2),
         Variant("takes a square root of the cost", -math.sqrt(q * e**2 + r * u**2)),
@@ -273,15 +285,25 @@ def _shaped_variants(
 ) -> list[Variant]:
     base = quadratic_reward(e, u, q, r)
     v = [
-        Variant("adds the penalty instead of subtracting it", base + penalty * violated,
-                "a violated constraint must lower the reward: subtract penalty."),
-        Variant("applies the penalty when the constraint is NOT violated",
-                base - penalty * (not violated)),
+        Variant(
+            "adds the penalty instead of subtracting it",
+            base + penalty * violated,
+            "a violated constraint must lower the reward: subtract penalty.",
+        ),
+        Variant(
+            "applies the penalty when the constraint is NOT violated",
+            base - penalty * (not violated),
+        ),
         Variant("applies the penalty whether or not the constraint is violated", base - penalty),
-        Variant("never applies the penalty", base,
-                "when violated is True, subtract penalty from the QR reward."),
-        Variant("multiplies the QR reward by the penalty instead of subtracting it",
-                base * penalty if violated else base),
+        Variant(
+            "never applies the penalty",
+            base,
+            "when violated is True, subtract penalty from the QR reward.",
+        ),
+        Variant(
+            "multiplies the QR reward by the penalty instead of subtracting it",
+            base * penalty if violated else base,
+        ),
     ]
     v += [
         Variant(w.symptom, w.value - penalty * violated, w.hint) for w in _qr_variants(e, u, q, r)
@@ -289,7 +311,9 @@ def _shaped_variants(
     return v
 
 
-@exercise("shaped_reward", "01_concepts", "1.3", "QR reward with a constraint penalty", shaped_reward)
+@exercise(
+    "shaped_reward", "01_concepts", "1.3", "QR reward with a constraint penalty", shaped_reward
+)
 def check_shaped_reward(fn: Any) -> None:
     """Check ``shaped_reward(error, action, violated, q, r, penalty) -> float``."""
     c = Check("shaped_reward", fn)
@@ -407,7 +431,8 @@ def check_epsilon_greedy(fn: Any) -> None:
         if results[i].args and not same(to_plain(meta[i][1]), results[i].args[0]):
             c.unchanged(meta[i][1], results[i].args[0], "q_values", inputs(i))
     wrong = [
-        i for i in greedy_cases
+        i
+        for i in greedy_cases
         if actions[i] not in np.flatnonzero(meta[i][1] == meta[i][1].max()).tolist()
     ]
     if wrong:
@@ -538,37 +563,57 @@ def _td_variants(case: dict, sarsa: bool) -> list[Variant]:
         return old + alpha * (target - old)
 
     v = [
-        Variant("bootstraps from a terminal state", step(r + gamma * future),
-                "a terminal next state has no future value (as in eq. 4.2): the target is r."),
-        Variant("does not bootstrap from a non-terminal next state (terminated is inverted?)",
-                step(r + gamma * future * done)),
+        Variant(
+            "bootstraps from a terminal state",
+            step(r + gamma * future),
+            "a terminal next state has no future value (as in eq. 4.2): the target is r.",
+        ),
+        Variant(
+            "does not bootstrap from a non-terminal next state (terminated is inverted?)",
+            step(r + gamma * future * done),
+        ),
     ]
     nd = 0.0 if done else 1.0
     if sarsa:
         v += [
-            Variant("uses max_a' Q[s', a'] (Q-learning) where SARSA uses Q[s', a_next]",
-                    step(r + gamma * nd * Q[s2].max()),
-                    "SARSA is on-policy: bootstrap from the action a_next the policy takes."),
-            Variant("uses Q[s', a] (the current action) where Q[s', a_next] belongs",
-                    step(r + gamma * nd * Q[s2, a])),
+            Variant(
+                "uses max_a' Q[s', a'] (Q-learning) where SARSA uses Q[s', a_next]",
+                step(r + gamma * nd * Q[s2].max()),
+                "SARSA is on-policy: bootstrap from the action a_next the policy takes.",
+            ),
+            Variant(
+                "uses Q[s', a] (the current action) where Q[s', a_next] belongs",
+                step(r + gamma * nd * Q[s2, a]),
+            ),
             Variant("uses Q[s, a_next] instead of Q[s', a_next]", step(r + gamma * nd * Q[s, a2])),
         ]
     else:
         v += [
-            Variant("uses Q[s', a] (the taken action) where max_a' Q[s', a'] belongs",
-                    step(r + gamma * nd * Q[s2, a]),
-                    "Q-learning bootstraps from the best next action: max over Q[s_next]."),
-            Variant("uses the mean of Q[s'] instead of its max", step(r + gamma * nd * Q[s2].mean())),
+            Variant(
+                "uses Q[s', a] (the taken action) where max_a' Q[s', a'] belongs",
+                step(r + gamma * nd * Q[s2, a]),
+                "Q-learning bootstraps from the best next action: max over Q[s_next].",
+            ),
+            Variant(
+                "uses the mean of Q[s'] instead of its max", step(r + gamma * nd * Q[s2].mean())
+            ),
             Variant("uses min instead of max over Q[s']", step(r + gamma * nd * Q[s2].min())),
-            Variant("takes the max over the whole table instead of over Q[s']",
-                    step(r + gamma * nd * Q.max())),
+            Variant(
+                "takes the max over the whole table instead of over Q[s']",
+                step(r + gamma * nd * Q.max()),
+            ),
             Variant("bootstraps from Q[s] instead of Q[s']", step(r + gamma * nd * Q[s].max())),
         ]
     v += [
-        Variant("ignores the learning rate α: Q[s, a] is overwritten with the target", y,
-                "move Q[s, a] a fraction α of the way: Q[s,a] += α·(target − Q[s,a])."),
-        Variant("has the TD error's sign reversed (Q − target instead of target − Q)",
-                old + alpha * (old - y)),
+        Variant(
+            "ignores the learning rate α: Q[s, a] is overwritten with the target",
+            y,
+            "move Q[s, a] a fraction α of the way: Q[s,a] += α·(target − Q[s,a]).",
+        ),
+        Variant(
+            "has the TD error's sign reversed (Q − target instead of target − Q)",
+            old + alpha * (old - y),
+        ),
         Variant("forgets the discount γ", step(r + nd * future)),
         Variant("drops the old value: Q[s, a] = α·target", alpha * y),
         Variant("adds α·target without subtracting Q[s, a]", old + alpha * y),
@@ -581,8 +626,10 @@ def _check_td(c: Check, reference: Any, sarsa: bool) -> None:
     cases = _td_cases(c.rng, sarsa)
     calls = [(tuple(case.values()), {}) for case in cases]
     results = c.call_many(calls, lambda i: cases[i])
-    rule = "Q[s,a] + α·(r + γ·Q[s', a_next] − Q[s,a])" if sarsa else (
-        "Q[s,a] + α·(r + γ·max_a' Q[s', a'] − Q[s,a])"
+    rule = (
+        "Q[s,a] + α·(r + γ·Q[s', a_next] − Q[s,a])"
+        if sarsa
+        else ("Q[s,a] + α·(r + γ·max_a' Q[s', a'] − Q[s,a])")
     )
     for case, res in zip(cases, results, strict=True):
         c.n_cases += 1
@@ -639,4 +686,3 @@ def check_q_learning_update(fn: Any) -> None:
 def check_sarsa_update(fn: Any) -> None:
     """Check ``sarsa_update(Q, s, a, r, s_next, a_next, terminated, alpha, gamma) -> None``."""
     _check_td(Check("sarsa_update", fn), sarsa_update, sarsa=True)
-

@@ -59,24 +59,39 @@ def _returns_variants(r: np.ndarray, g: float) -> list[Variant]:
     hint = "G_t = r_t + γ·G_{t+1}: sweep backwards from the last step (G after it is 0)."
     std = ref.std()
     v = [
-        Variant("accumulates forwards from the first step instead of backwards from the end",
-                fwd, hint),
+        Variant(
+            "accumulates forwards from the first step instead of backwards from the end", fwd, hint
+        ),
         Variant("returns the returns in reverse order", ref[::-1], hint),
-        Variant("counts the discount exponent from the episode start, not from t: "
-                "uses γ^k instead of γ^(k−t)", from_start, hint),
-        Variant("ignores the discount γ (plain sums of the remaining rewards)",
-                np.cumsum(r[::-1])[::-1], hint),
-        Variant("leaves out r_t: G_t must include the reward of step t itself",
-                ref - r, hint),
+        Variant(
+            "counts the discount exponent from the episode start, not from t: "
+            "uses γ^k instead of γ^(k−t)",
+            from_start,
+            hint,
+        ),
+        Variant(
+            "ignores the discount γ (plain sums of the remaining rewards)",
+            np.cumsum(r[::-1])[::-1],
+            hint,
+        ),
+        Variant("leaves out r_t: G_t must include the reward of step t itself", ref - r, hint),
         Variant("discounts r_t too: G_t = γ·r_t + …", g * ref, hint),
         Variant("gives every step the whole-episode return G_0", np.full(t, ref[0]), hint),
     ]
     if std > 0:
-        v.append(Variant("normalises the returns (subtracts the mean, divides by the std)",
-                         (ref - ref.mean()) / std,
-                         "return the raw G_t; normalising is the agent's business."))
-        v.append(Variant("normalises the returns (subtracts the mean, divides by the std)",
-                         (ref - ref.mean()) / (std + 1e-8)))
+        v.append(
+            Variant(
+                "normalises the returns (subtracts the mean, divides by the std)",
+                (ref - ref.mean()) / std,
+                "return the raw G_t; normalising is the agent's business.",
+            )
+        )
+        v.append(
+            Variant(
+                "normalises the returns (subtracts the mean, divides by the std)",
+                (ref - ref.mean()) / (std + 1e-8),
+            )
+        )
         v.append(Variant("subtracts the mean return (a baseline) from G_t", ref - ref.mean()))
     return v
 
@@ -92,16 +107,27 @@ def _as_vector(c: Check, value: Any, t: int, inputs: dict, expected: np.ndarray)
     ):
         arr = np.asarray(value, dtype=float)
     else:
-        c.fail(f"returned {describe_type(value)}, expected an array of shape ({t},)",
-               inputs=inputs, expected=expected,
-               hint="return one G_t per step: an array as long as rewards.")
+        c.fail(
+            f"returned {describe_type(value)}, expected an array of shape ({t},)",
+            inputs=inputs,
+            expected=expected,
+            hint="return one G_t per step: an array as long as rewards.",
+        )
     if arr.shape != (t,):
-        c.fail(f"result has shape {arr.shape}, expected ({t},) — one return per step",
-               inputs=inputs, expected=expected, got=value)
+        c.fail(
+            f"result has shape {arr.shape}, expected ({t},) — one return per step",
+            inputs=inputs,
+            expected=expected,
+            got=value,
+        )
     if arr.dtype.kind not in "f":
-        c.fail(f"result has dtype {arr.dtype}, expected floats",
-               inputs=inputs, expected=expected, got=value,
-               hint="np.zeros_like(rewards) copies an integer dtype; use np.zeros(len(rewards)).")
+        c.fail(
+            f"result has dtype {arr.dtype}, expected floats",
+            inputs=inputs,
+            expected=expected,
+            got=value,
+            hint="np.zeros_like(rewards) copies an integer dtype; use np.zeros(len(rewards)).",
+        )
     if not np.all(np.isfinite(arr)):
         c.fail("result contains NaN or inf", inputs=inputs, expected=expected, got=value)
     return arr
@@ -121,16 +147,24 @@ def check_discounted_returns(fn: Any) -> None:
         (np.round(rng.uniform(-2.0, 2.0, size=4), 2).astype(np.float32), 0.5),
         (np.ones(7), 0.99),  # CartPole: +1 per step
     ]
-    results = c.call_many([((r, gm), {}) for r, gm in cases],
-                          lambda i: {"rewards": cases[i][0], "gamma": cases[i][1]})
+    results = c.call_many(
+        [((r, gm), {}) for r, gm in cases], lambda i: {"rewards": cases[i][0], "gamma": cases[i][1]}
+    )
     for (r, gm), res in zip(cases, results, strict=True):
         c.n_cases += 1
         inputs = {"rewards": r, "gamma": gm}
         expected = discounted_returns(r, gm)
         got = _as_vector(c, res.value, len(r), inputs, expected)
         c.unchanged(r, res.args[0], "rewards", inputs)
-        expect_values(c, got, expected, inputs, _returns_variants(r.astype(float), gm),
-                      hint="G_t = r_t + γ·G_{t+1}, G_T = 0.", wrong="returns the wrong G_t")
+        expect_values(
+            c,
+            got,
+            expected,
+            inputs,
+            _returns_variants(r.astype(float), gm),
+            hint="G_t = r_t + γ·G_{t+1}, G_T = 0.",
+            wrong="returns the wrong G_t",
+        )
     c.passed()
 
 
@@ -180,39 +214,69 @@ def check_ddpg_targets(fn: Any) -> None:
         b = len(case["rewards"])
         expected = ddpg_targets(*inputs.values()).numpy()
         with torch.no_grad():
-            q_next = inputs["critic_target"](
-                inputs["next_obs"], inputs["actor_target"](inputs["next_obs"])
-            ).squeeze(-1).numpy()
+            q_next = (
+                inputs["critic_target"](
+                    inputs["next_obs"], inputs["actor_target"](inputs["next_obs"])
+                )
+                .squeeze(-1)
+                .numpy()
+            )
         shape_hints = {
-            (b, b): (f"result has shape ({b}, {b}), expected ({b},) — the critic's (B, 1) output "
-                     "was added to rewards (B,): [B,1] + [B] broadcast", BROADCAST_HINT),
-            (b, 1): (f"result has shape ({b}, 1), expected ({b},) — the critic's (B, 1) output "
-                     "was not squeezed", "squeeze(-1) the critic's output to (B,)."),
+            (b, b): (
+                f"result has shape ({b}, {b}), expected ({b},) — the critic's (B, 1) output "
+                "was added to rewards (B,): [B,1] + [B] broadcast",
+                BROADCAST_HINT,
+            ),
+            (b, 1): (
+                f"result has shape ({b}, 1), expected ({b},) — the critic's (B, 1) output "
+                "was not squeezed",
+                "squeeze(-1) the critic's output to (B,).",
+            ),
         }
         got = c.tensor(res.value, inputs, (b,), expected=expected, shape_hints=shape_hints)
         for k, name in enumerate(("rewards", "next_obs", "terminated")):
             c.unchanged(inputs[name], res.args[k], name, inputs)
         for k, name in ((4, "actor_target"), (5, "critic_target")):
-            c.unchanged(inputs[name], res.args[k], name, inputs,
-                        hint="computing a target never changes the target networks.")
+            c.unchanged(
+                inputs[name],
+                res.args[k],
+                name,
+                inputs,
+                hint="computing a target never changes the target networks.",
+            )
         r, d, g = case["rewards"], case["terminated"], case["gamma"]
         nd = 1 - d
-        hint_t = ("eq. 4.6: a terminal next state has no future value, so y = R there; "
-                  "multiply the bootstrap term by (1 − terminated).")
+        hint_t = (
+            "eq. 4.6: a terminal next state has no future value, so y = R there; "
+            "multiply the bootstrap term by (1 − terminated)."
+        )
         variants = [
             Variant("bootstraps from a terminal state", r + g * q_next, hint_t),
-            Variant("bootstraps only from terminal states: (1 − terminated) is inverted",
-                    r + g * d * q_next, hint_t),
-            Variant("drops the reward on terminal rows: R is multiplied by (1 − terminated) too",
-                    (r + g * q_next) * nd, "eq. 4.6: on a terminal row y = R, not 0."),
-            Variant("forgets the discount γ", r + nd * q_next,
-                    "eq. 4.6: y = R + γ·Q_t(S', π_t(S'))."),
+            Variant(
+                "bootstraps only from terminal states: (1 − terminated) is inverted",
+                r + g * d * q_next,
+                hint_t,
+            ),
+            Variant(
+                "drops the reward on terminal rows: R is multiplied by (1 − terminated) too",
+                (r + g * q_next) * nd,
+                "eq. 4.6: on a terminal row y = R, not 0.",
+            ),
+            Variant(
+                "forgets the discount γ", r + nd * q_next, "eq. 4.6: y = R + γ·Q_t(S', π_t(S'))."
+            ),
             Variant("discounts twice (γ²)", r + g * g * nd * q_next),
             Variant("forgets the reward R", g * nd * q_next, "eq. 4.6 starts with R."),
         ]
-        expect_values(c, got, expected, inputs, variants,
-                      hint="eq. 4.6: y = R + γ·(1 − terminated)·Q_t(S', π_t(S')), with the "
-                      "TARGET actor choosing the next action and the TARGET critic scoring it.")
+        expect_values(
+            c,
+            got,
+            expected,
+            inputs,
+            variants,
+            hint="eq. 4.6: y = R + γ·(1 − terminated)·Q_t(S', π_t(S')), with the "
+            "TARGET actor choosing the next action and the TARGET critic scoring it.",
+        )
         if got.requires_grad:
             c.fail(
                 "the targets carry a gradient (requires_grad=True): they were not detached",
@@ -277,7 +341,7 @@ def check_critic_loss(fn: Any) -> None:
         y = case["targets"]
         with torch.no_grad():
             q = inputs["critic"](inputs["obs"], inputs["actions"]).squeeze(-1).numpy()
-        got = _loss_value(c, res, inputs, expected, len(y), "eq. 4.7")
+        got = _loss_value(c, res, inputs, expected, len(y), "eq. 4.7", "the critic")
         for k, name in enumerate(("critic", "obs", "actions", "targets")):
             c.unchanged(inputs[name], res.args[k], name, inputs)
         if not np.isclose(got, expected, rtol=1e-5, atol=1e-6):
@@ -287,7 +351,9 @@ def check_critic_loss(fn: Any) -> None:
                 inputs=inputs,
                 expected=expected,
                 got=res.value,
-                hint=v.hint if v else "eq. 4.7: L = (1/M)·Σ (y_i − Q(S_i, A_i))² with "
+                hint=v.hint
+                if v
+                else "eq. 4.7: L = (1/M)·Σ (y_i − Q(S_i, A_i))² with "
                 "Q(S_i, A_i) = critic(obs, actions).squeeze(-1).",
             )
         _check_grad(c, res, "0", _param_grads(work), inputs, "the critic")
@@ -327,16 +393,22 @@ def check_actor_loss(fn: Any) -> None:
         with torch.no_grad():
             q = critic(inputs["obs"], actor(inputs["obs"])).squeeze(-1).numpy()
         b = len(q)
-        got = _loss_value(c, res, inputs, expected, b, "eq. 4.8")
+        got = _loss_value(c, res, inputs, expected, b, "eq. 4.8", "the actor")
         for k, name in enumerate(("actor", "critic", "obs")):
             c.unchanged(inputs[name], res.args[k], name, inputs)
         if not np.isclose(got, expected, rtol=1e-5, atol=1e-6):
             variants = [
-                Variant("has the wrong sign: minimising +mean Q drives the actor to LOW values",
-                        q.mean(), "eq. 4.8 ascends Q; an optimiser descends, so the loss is "
-                        "−(1/M)·Σ Q(S_i, π(S_i))."),
-                Variant("sums over the batch instead of averaging: eq. 4.8 has 1/M", -q.sum(),
-                        "use .mean() over the batch."),
+                Variant(
+                    "has the wrong sign: minimising +mean Q drives the actor to LOW values",
+                    q.mean(),
+                    "eq. 4.8 ascends Q; an optimiser descends, so the loss is "
+                    "−(1/M)·Σ Q(S_i, π(S_i)).",
+                ),
+                Variant(
+                    "sums over the batch instead of averaging: eq. 4.8 has 1/M",
+                    -q.sum(),
+                    "use .mean() over the batch.",
+                ),
                 Variant("has the wrong sign and sums instead of averaging", q.sum()),
                 Variant("squares Q: eq. 4.8 uses Q itself", -(q**2).mean()),
                 Variant("has the wrong sign and squares Q", (q**2).mean()),
@@ -358,16 +430,28 @@ def check_actor_loss(fn: Any) -> None:
 
 def _ou_array(c: Check, value: Any, shape: tuple, inputs: dict, expected: Any = None) -> np.ndarray:
     if isinstance(value, TensorValue):
-        c.fail("returned a torch tensor, expected a numpy array", inputs=inputs, got=value,
-               hint="the noise is added to a numpy action: keep it in numpy.")
+        c.fail(
+            "returned a torch tensor, expected a numpy array",
+            inputs=inputs,
+            got=value,
+            hint="the noise is added to a numpy action: keep it in numpy.",
+        )
     if not isinstance(value, np.ndarray):
-        c.fail(f"returned {describe_type(value)}, expected a numpy array of shape {shape}",
-               inputs=inputs, expected=expected, got=value,
-               hint="return the new state x + θ(μ − x)dt + σ√dt·N(0, 1) as an array like x.")
+        c.fail(
+            f"returned {describe_type(value)}, expected a numpy array of shape {shape}",
+            inputs=inputs,
+            expected=expected,
+            got=value,
+            hint="return the new state x + θ(μ − x)dt + σ√dt·N(0, 1) as an array like x.",
+        )
     if value.shape != shape:
-        c.fail(f"result has shape {value.shape}, expected {shape} (the shape of x)",
-               inputs=inputs, expected=expected, got=value,
-               hint="draw one normal number per element: rng.standard_normal(x.shape).")
+        c.fail(
+            f"result has shape {value.shape}, expected {shape} (the shape of x)",
+            inputs=inputs,
+            expected=expected,
+            got=value,
+            hint="draw one normal number per element: rng.standard_normal(x.shape).",
+        )
     if value.dtype.kind != "f":
         c.fail(f"result has dtype {value.dtype}, expected floats", inputs=inputs, got=value)
     if not np.all(np.isfinite(value)):
@@ -409,25 +493,47 @@ def check_ou_noise_step(fn: Any) -> None:
     results = c.call_many(calls, inputs)
     c.n_cases = len(calls)
     for i, res in enumerate(results):
-        c.unchanged(calls[i][0][0], res.args[0], "x", inputs(i),
-                    hint="return a new array (x + ...), do not add into x with +=.")
+        c.unchanged(
+            calls[i][0][0],
+            res.args[0],
+            "x",
+            inputs(i),
+            hint="return a new array (x + ...), do not add into x with +=.",
+        )
 
     # 1. Drift with σ = 0: exactly x + θ(μ − x)dt.
     want = ou_noise_step(x_det, mu, theta, 0.0, dt, np.random.default_rng(0))
     got = _ou_array(c, results[0].value, x_det.shape, inputs(0), want)
     hint = "one step of dx = θ(μ − x)dt + σ dW: x + θ(μ − x)·dt + σ·√dt·N(0, 1)."
     variants = [
-        Variant("the drift has the wrong sign: θ(x − μ) pushes x away from μ",
-                x_det + theta * (x_det - mu) * dt, hint),
-        Variant("the drift is missing dt: θ(μ − x) must be multiplied by the time step",
-                x_det + theta * (mu - x_det), hint),
-        Variant("returns only the increment, not the new state x + increment",
-                theta * (mu - x_det) * dt, hint),
+        Variant(
+            "the drift has the wrong sign: θ(x − μ) pushes x away from μ",
+            x_det + theta * (x_det - mu) * dt,
+            hint,
+        ),
+        Variant(
+            "the drift is missing dt: θ(μ − x) must be multiplied by the time step",
+            x_det + theta * (mu - x_det),
+            hint,
+        ),
+        Variant(
+            "returns only the increment, not the new state x + increment",
+            theta * (mu - x_det) * dt,
+            hint,
+        ),
         Variant("drops the drift term θ(μ − x)dt", x_det, hint),
         Variant("uses θ·μ·dt without −θ·x·dt", x_det + theta * mu * dt, hint),
     ]
-    expect_values(c, got, want, inputs(0), variants, hint=hint, atol=1e-7,
-                  wrong="with σ = 0 the result is not the drift step x + θ(μ − x)dt")
+    expect_values(
+        c,
+        got,
+        want,
+        inputs(0),
+        variants,
+        hint=hint,
+        atol=1e-7,
+        wrong="with σ = 0 the result is not the drift step x + θ(μ − x)dt",
+    )
 
     # 2. Noise scale: (x' − drift) ~ N(0, σ²dt) elementwise.
     got = _ou_array(c, results[1].value, x_big.shape, inputs(1))
@@ -438,22 +544,32 @@ def check_ou_noise_step(fn: Any) -> None:
     mean = float(noise.mean())
     # sample sd has relative standard error ≈ 1/√(2n) = 1.1 %: ±8 % is 7 standard errors.
     if float(np.ptp(noise)) == 0.0:
-        c.fail("every element got the same noise draw", inputs=inputs(1),
-               hint="draw one N(0, 1) per element: rng.standard_normal(x.shape).")
+        c.fail(
+            "every element got the same noise draw",
+            inputs=inputs(1),
+            hint="draw one N(0, 1) per element: rng.standard_normal(x.shape).",
+        )
     if abs(sd / scale - 1.0) > 0.08:
         ratio = sd / scale
         candidates = [
             ("the noise is missing √dt: its scale is σ instead of σ√dt", 1 / math.sqrt(dt_big)),
             ("the noise uses dt where √dt belongs: scale σ·dt", math.sqrt(dt_big)),
-            ("the noise scale is σ²·dt (a variance) where σ√dt (a standard deviation) belongs",
-             sigma * math.sqrt(dt_big)),
+            (
+                "the noise scale is σ²·dt (a variance) where σ√dt (a standard deviation) belongs",
+                sigma * math.sqrt(dt_big),
+            ),
             ("the noise scale is σ·√dt·σ: σ is applied twice", sigma),
-            ("the noise is uniform in [−1, 1) or [0, 1) instead of standard normal",
-             1 / math.sqrt(3)),
+            ("the noise is uniform on [−1, 1) instead of standard normal", 1 / math.sqrt(3)),
+            (
+                "the noise is uniform on [0, 1) (rng.random) instead of standard normal",
+                1 / math.sqrt(12),
+            ),
             ("the noise is missing σ: its scale is √dt", 1 / sigma),
         ]
-        symptom = next((s for s, want_ratio in candidates if abs(ratio / want_ratio - 1) < 0.1),
-                       "the noise has the wrong size")
+        symptom = next(
+            (s for s, want_ratio in candidates if abs(ratio / want_ratio - 1) < 0.1),
+            "the noise has the wrong size",
+        )
         c.fail(
             symptom,
             inputs=inputs(1),
@@ -490,4 +606,3 @@ def check_ou_noise_step(fn: Any) -> None:
             hint="draw every random number from rng, never from np.random or random.",
         )
     c.passed("drift, noise scale σ√dt, rng use and reproducibility pass")
-

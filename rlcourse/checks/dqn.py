@@ -47,14 +47,23 @@ def _decay_variants(eps: float, r: float, eps_min: float) -> list[Variant]:
         Variant("multiplies by r instead of (1 − r): ε·r", max(eps * r, eps_min), hint),
         Variant("multiplies by r instead of (1 − r) and has no floor", eps * r, hint),
         Variant("goes below ε_min: the floor max(…, ε_min) is missing", eps * (1 - r), hint),
-        Variant("uses min where max belongs, so ε never stays above ε_min",
-                min(eps * (1 - r), eps_min), hint),
+        Variant(
+            "uses min where max belongs, so ε never stays above ε_min",
+            min(eps * (1 - r), eps_min),
+            hint,
+        ),
         Variant("subtracts r instead of multiplying by (1 − r)", max(eps - r, eps_min), hint),
         Variant("uses ε·exp(−r) instead of ε·(1 − r)", max(eps * np.exp(-r), eps_min), hint),
-        Variant("divides by (1 + r) instead of multiplying by (1 − r)",
-                max(eps / (1 + r), eps_min), hint),
-        Variant("applies the floor before decaying: max(ε, ε_min)·(1 − r)",
-                max(eps, eps_min) * (1 - r), hint),
+        Variant(
+            "divides by (1 + r) instead of multiplying by (1 − r)",
+            max(eps / (1 + r), eps_min),
+            hint,
+        ),
+        Variant(
+            "applies the floor before decaying: max(ε, ε_min)·(1 − r)",
+            max(eps, eps_min) * (1 - r),
+            hint,
+        ),
         Variant("returns ε unchanged", eps, hint),
         Variant("always returns ε_min", eps_min, hint),
     ]
@@ -130,18 +139,36 @@ def _targets_variants(r: np.ndarray, nq: np.ndarray, d: np.ndarray, g: float) ->
     )
     return [
         Variant("bootstraps from a terminal state", r + g * mx, hint_t),
-        Variant("bootstraps only from terminal states: (1 − terminated) is inverted",
-                r + g * d * mx, hint_t),
-        Variant("drops the reward on terminal rows: R is multiplied by (1 − terminated) too",
-                (r + g * mx) * nd, "eq. 4.2: on a terminal row y = R, not 0."),
-        Variant("uses min over the next actions where max belongs", r + g * nd * nq.min(axis=1),
-                "eq. 4.2: the best next action, max_a' Q_t(S', a')."),
-        Variant("uses the mean over the next actions where max belongs",
-                r + g * nd * nq.mean(axis=1), "eq. 4.2: max_a' Q_t(S', a'), not the average."),
-        Variant("sums over the next actions where max belongs", r + g * nd * nq.sum(axis=1),
-                "eq. 4.2: max_a' Q_t(S', a')."),
-        Variant("uses the index of the best action (argmax) instead of its value (max)",
-                r + g * nd * nq.argmax(axis=1), "use .max(dim=1).values, not .argmax(dim=1)."),
+        Variant(
+            "bootstraps only from terminal states: (1 − terminated) is inverted",
+            r + g * d * mx,
+            hint_t,
+        ),
+        Variant(
+            "drops the reward on terminal rows: R is multiplied by (1 − terminated) too",
+            (r + g * mx) * nd,
+            "eq. 4.2: on a terminal row y = R, not 0.",
+        ),
+        Variant(
+            "uses min over the next actions where max belongs",
+            r + g * nd * nq.min(axis=1),
+            "eq. 4.2: the best next action, max_a' Q_t(S', a').",
+        ),
+        Variant(
+            "uses the mean over the next actions where max belongs",
+            r + g * nd * nq.mean(axis=1),
+            "eq. 4.2: max_a' Q_t(S', a'), not the average.",
+        ),
+        Variant(
+            "sums over the next actions where max belongs",
+            r + g * nd * nq.sum(axis=1),
+            "eq. 4.2: max_a' Q_t(S', a').",
+        ),
+        Variant(
+            "uses the index of the best action (argmax) instead of its value (max)",
+            r + g * nd * nq.argmax(axis=1),
+            "use .max(dim=1).values, not .argmax(dim=1).",
+        ),
         Variant("uses the first action's value instead of the max", r + g * nd * nq[:, 0]),
         Variant("forgets the discount γ", r + nd * mx, "eq. 4.2: y = R + γ·max_a' Q_t(S', a')."),
         Variant("discounts twice (γ²)", r + g * g * nd * mx),
@@ -194,12 +221,19 @@ def check_dqn_targets(fn: Any) -> None:
         b, n = case["next_q_target"].shape
         expected = dqn_targets(*inputs.values()).numpy()
         shape_hints = {
-            (b, b): (f"result has shape ({b}, {b}), expected ({b},) — [B,1] + [B] broadcast",
-                     BROADCAST_HINT),
-            (b, 1): (f"result has shape ({b}, 1), expected ({b},)", "use .max(dim=1).values "
-                     "(no keepdim) so y stays 1-D."),
-            (n,): (f"result has shape ({n},), expected ({b},) — the max was taken over the "
-                   "batch (dim 0) instead of the actions (dim 1)", "next_q_target.max(dim=1)."),
+            (b, b): (
+                f"result has shape ({b}, {b}), expected ({b},) — [B,1] + [B] broadcast",
+                BROADCAST_HINT,
+            ),
+            (b, 1): (
+                f"result has shape ({b}, 1), expected ({b},)",
+                "use .max(dim=1).values (no keepdim) so y stays 1-D.",
+            ),
+            (n,): (
+                f"result has shape ({n},), expected ({b},) — the max was taken over the "
+                "batch (dim 0) instead of the actions (dim 1)",
+                "next_q_target.max(dim=1).",
+            ),
         }
         got = c.tensor(res.value, inputs, (b,), expected=expected, shape_hints=shape_hints)
         for k, name in enumerate(("rewards", "next_q_target", "terminated")):
@@ -207,8 +241,14 @@ def check_dqn_targets(fn: Any) -> None:
         variants = _targets_variants(
             case["rewards"], case["next_q_target"], case["terminated"], case["gamma"]
         )
-        expect_values(c, got, expected, inputs, variants,
-                      hint="eq. 4.2: y = R + γ·(1 − terminated)·max_a' Q_t(S', a').")
+        expect_values(
+            c,
+            got,
+            expected,
+            inputs,
+            variants,
+            hint="eq. 4.2: y = R + γ·(1 − terminated)·max_a' Q_t(S', a').",
+        )
     kinds = " and ".join(sorted({"bool" if dt == torch.bool else "float" for _, dt, _ in runs}))
     c.passed(f"all {len(cases)} cases pass (terminated as {kinds})")
 
@@ -245,17 +285,33 @@ def _mse_variants(qa: np.ndarray, y: np.ndarray, eq: str) -> list[Variant]:
     huber = np.where(np.abs(d) < 1, 0.5 * d**2, np.abs(d) - 0.5).mean()
     b = len(y)
     return [
-        Variant(f"sums over the batch instead of averaging: {eq} has 1/M", (d**2).sum(),
-                f"{eq}: L = (1/M)·Σ (y_i − Q(S_i, A_i))², i.e. .mean(), not .sum()."),
-        Variant(f"result is the ({b}, {b}) broadcast mean — [B,1] − [B] broadcast",
-                ((y[None, :] - qa[:, None]) ** 2).mean(), BROADCAST_HINT),
-        Variant("takes the square root of the mean squared error (RMSE)", np.sqrt((d**2).mean()),
-                f"{eq} is the mean squared error itself."),
+        Variant(
+            f"sums over the batch instead of averaging: {eq} has 1/M",
+            (d**2).sum(),
+            f"{eq}: L = (1/M)·Σ (y_i − Q(S_i, A_i))², i.e. .mean(), not .sum().",
+        ),
+        Variant(
+            f"subtracts a ({b}, 1) column from the ({b},) targets, so the mean runs over a "
+            f"({b}, {b}) grid — [B,1] − [B] broadcast",
+            ((y[None, :] - qa[:, None]) ** 2).mean(),
+            BROADCAST_HINT,
+        ),
+        Variant(
+            "takes the square root of the mean squared error (RMSE)",
+            np.sqrt((d**2).mean()),
+            f"{eq} is the mean squared error itself.",
+        ),
         Variant("halves the mean squared error", 0.5 * (d**2).mean(), f"{eq} has no factor ½."),
-        Variant("uses the absolute error instead of the squared error", np.abs(d).mean(),
-                f"{eq} squares the error."),
-        Variant("uses the Huber (smooth L1) loss instead of the squared error", huber,
-                f"{eq} is the plain mean squared error."),
+        Variant(
+            "uses the absolute error instead of the squared error",
+            np.abs(d).mean(),
+            f"{eq} squares the error.",
+        ),
+        Variant(
+            "uses the Huber (smooth L1) loss instead of the squared error",
+            huber,
+            f"{eq} is the plain mean squared error.",
+        ),
     ]
 
 
@@ -277,37 +333,48 @@ def check_dqn_loss(fn: Any) -> None:
         loss.backward()
         expected = loss.item()
         qa = q[np.arange(b), a]
-        got = _loss_value(c, res, inputs, expected, b, "eq. 4.3")
+        got = _loss_value(c, res, inputs, expected, b, "eq. 4.3", "q_values")
         for k, name in enumerate(("q_values", "actions", "targets")):
             c.unchanged(inputs[name], res.args[k], name, inputs)
         variants = [
-            Variant("uses max_a Q(S, a) where the taken action's value Q(S, A) belongs",
-                    ((y - q.max(axis=1)) ** 2).mean(),
-                    "eq. 4.3 compares y_i with Q(S_i, A_i) for the action actually taken: "
-                    "q_values.gather(1, actions.unsqueeze(1)).squeeze(1)."),
-            Variant("uses every action's value, not just the taken action's",
-                    ((y[:, None] - q) ** 2).mean(),
-                    "pick one value per row: q_values.gather(1, actions.unsqueeze(1))."),
-            Variant("indexes q_values[:, actions] (a B×B matrix) instead of one entry per row",
-                    ((y[None, :] - q[:, a]) ** 2).mean(),
-                    "use q_values.gather(1, actions.unsqueeze(1)).squeeze(1) or "
-                    "q_values[torch.arange(B), actions]."),
-            Variant("indexes q_values[:, actions] (a B×B matrix) instead of one entry per row",
-                    ((y[:, None] - q[:, a]) ** 2).mean(),
-                    "use q_values.gather(1, actions.unsqueeze(1)).squeeze(1)."),
+            Variant(
+                "uses max_a Q(S, a) where the taken action's value Q(S, A) belongs",
+                ((y - q.max(axis=1)) ** 2).mean(),
+                "eq. 4.3 compares y_i with Q(S_i, A_i) for the action actually taken: "
+                "q_values.gather(1, actions.unsqueeze(1)).squeeze(1).",
+            ),
+            Variant(
+                "uses every action's value, not just the taken action's",
+                ((y[:, None] - q) ** 2).mean(),
+                "pick one value per row: q_values.gather(1, actions.unsqueeze(1)).",
+            ),
+            Variant(
+                "indexes q_values[:, actions] (a B×B matrix) instead of one entry per row",
+                ((y[None, :] - q[:, a]) ** 2).mean(),
+                "use q_values.gather(1, actions.unsqueeze(1)).squeeze(1) or "
+                "q_values[torch.arange(B), actions].",
+            ),
+            Variant(
+                "indexes q_values[:, actions] (a B×B matrix) instead of one entry per row",
+                ((y[:, None] - q[:, a]) ** 2).mean(),
+                "use q_values.gather(1, actions.unsqueeze(1)).squeeze(1).",
+            ),
         ] + _mse_variants(qa, y, "eq. 4.3")
         v = match_variant(got, expected, variants)
         if not np.isclose(got, expected, rtol=1e-5, atol=1e-6):
-            c.fail(v.symptom if v else "returns the wrong loss", inputs=inputs,
-                   expected=expected, got=res.value,
-                   hint=v.hint if v else "eq. 4.3: L = mean over the batch of "
-                   "(y_i − Q(S_i, A_i))².")
+            c.fail(
+                v.symptom if v else "returns the wrong loss",
+                inputs=inputs,
+                expected=expected,
+                got=res.value,
+                hint=v.hint if v else "eq. 4.3: L = mean over the batch of (y_i − Q(S_i, A_i))².",
+            )
         _check_grad(c, res, "0", inputs["q_values"].grad.numpy(), inputs, "q_values")
     c.passed()
 
 
 def _loss_value(
-    c: Check, res: CallResult, inputs: dict, expected: float, b: int, eq: str
+    c: Check, res: CallResult, inputs: dict, expected: float, b: int, eq: str, what: str
 ) -> float:
     """The scalar loss a student returned; fail on non-tensors, per-sample losses, no grad."""
     value = res.value
@@ -327,9 +394,24 @@ def _loss_value(
             symptom = f"result has shape ({b}, {b}), not a scalar — [B,1] − [B] broadcast"
         else:
             symptom = f"result has shape {value.shape}, expected a scalar (shape ())"
-        c.fail(symptom, inputs=inputs, expected=expected, got=value,
-               hint=f"{eq}: L = (1/M)·Σ (...)² is one number: finish with .mean().")
+        c.fail(
+            symptom,
+            inputs=inputs,
+            expected=expected,
+            got=value,
+            hint=f"{eq}: L = (1/M)·Σ (...)² is one number: finish with .mean().",
+        )
     got = c.number(value, inputs, expected=expected)
+    if value.requires_grad and res.grad_error:
+        c.fail(
+            f"no gradient reaches {what}: the loss has no autograd graph behind it",
+            inputs=inputs,
+            expected=f"a tensor ≈ {fmt(expected)} computed from {what} with torch operations",
+            got=value,
+            note=res.grad_error,
+            hint="a tensor rebuilt from numbers (torch.tensor(...), .item(), numpy) is not "
+            f"connected to {what}; compute the loss with torch operations.",
+        )
     if not value.requires_grad or res.grad_error:
         c.fail(
             "the loss carries no gradient (requires_grad=False): nothing would be trained",
@@ -443,23 +525,42 @@ def check_soft_update(fn: Any) -> None:
             )
         if not _params_close(got, want):
             variants = [
-                ("τ is on the wrong side: φ_t ← (1 − τ)φ + τφ_t", _blend(phi_t, phi, tau),
-                 "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t — τ weighs the ONLINE parameters (τ small "
-                 "means the target moves slowly)."),
-                ("copies the online parameters, ignoring τ", phi,
-                 "eq. 4.4 blends: φ_t ← τ·φ + (1 − τ)·φ_t (a full copy only when τ = 1)."),
-                ("adds τ·φ without the (1 − τ) factor on φ_t",
-                 {k: phi_t[k] + tau * phi[k] for k in phi}, "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t."),
-                ("sets the target to τ·φ, dropping (1 − τ)·φ_t",
-                 {k: tau * phi[k] for k in phi}, "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t."),
+                (
+                    "τ is on the wrong side: φ_t ← (1 − τ)φ + τφ_t",
+                    _blend(phi_t, phi, tau),
+                    "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t — τ weighs the ONLINE parameters (τ small "
+                    "means the target moves slowly).",
+                ),
+                (
+                    "copies the online parameters, ignoring τ",
+                    phi,
+                    "eq. 4.4 blends: φ_t ← τ·φ + (1 − τ)·φ_t (a full copy only when τ = 1).",
+                ),
+                (
+                    "adds τ·φ without the (1 − τ) factor on φ_t",
+                    {k: phi_t[k] + tau * phi[k] for k in phi},
+                    "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t.",
+                ),
+                (
+                    "sets the target to τ·φ, dropping (1 − τ)·φ_t",
+                    {k: tau * phi[k] for k in phi},
+                    "eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t.",
+                ),
             ]
             for symptom, value, hint in variants:
                 if _params_close(got, value):
-                    c.fail(symptom, inputs=inputs, hint=hint,
-                           expected=f"first weight row {fmt(want['body.0.weight'][0])}",
-                           got=f"first weight row {fmt(got['body.0.weight'][0])}")
-            stale = [k for k in want if np.allclose(got[k], phi_t[k]) and not
-                     np.allclose(want[k], phi_t[k])]
+                    c.fail(
+                        symptom,
+                        inputs=inputs,
+                        hint=hint,
+                        expected=f"first weight row {fmt(want['body.0.weight'][0])}",
+                        got=f"first weight row {fmt(got['body.0.weight'][0])}",
+                    )
+            stale = [
+                k
+                for k in want
+                if np.allclose(got[k], phi_t[k]) and not np.allclose(want[k], phi_t[k])
+            ]
             bad = next(k for k in want if not np.allclose(got[k], want[k], rtol=1e-5, atol=1e-6))
             c.fail(
                 f"updated only some parameters: {', '.join(stale)} unchanged"

@@ -328,7 +328,11 @@ class Check:
     # ----------------------------------------------------------------- calling
 
     def call(
-        self, args: tuple, kwargs: Mapping[str, Any] | None = None, *, inputs: Mapping | None = None,
+        self,
+        args: tuple,
+        kwargs: Mapping[str, Any] | None = None,
+        *,
+        inputs: Mapping | None = None,
         **options: Any,
     ) -> CallResult:
         """Call the student's function once; fail on exception or timeout."""
@@ -517,33 +521,41 @@ def scalar_cases(
     When several variants explain the first wrong case, the one that explains the most cases
     is named.
     """
-    results = c.call_many(
-        [(args, kwargs) for args, kwargs in cases],
-        lambda i: named_inputs(names, *cases[i]),
+    results = sandbox.call_many(
+        c.fn, [(args, kwargs, {"stop_on_error": True}) for args, kwargs in cases]
     )
     expected = [float(reference(*args, **kwargs)) for args, kwargs in cases]
-    got = [
-        c.number(res.value, named_inputs(names, *case), expected=want)
-        for case, res, want in zip(cases, results, expected, strict=True)
-    ]
+    got: list[float] = []
+    for case, res, want in zip(cases, results, expected, strict=True):
+        if not res.ok:  # cases run in order: a wrong value before the error is named first
+            bad = [i for i, g in enumerate(got) if not _close(g, expected[i])]
+            if not bad:
+                c.require_ok(res, named_inputs(names, *case))
+            break
+        got.append(c.number(res.value, named_inputs(names, *case), expected=want))
     c.n_cases += len(cases)
-    wrong = [i for i in range(len(cases)) if not _close(got[i], expected[i])]
+    wrong = [i for i in range(len(got)) if not _close(got[i], expected[i])]
     if not wrong:
         return
     first = wrong[0]
     table = [variants(*args, **kwargs) for args, kwargs in cases]
 
     def explains(symptom: str, i: int) -> bool:
-        return any(v.symptom == symptom and v.value is not None and _close(got[i], v.value)
-                   for v in table[i])
+        return any(
+            v.symptom == symptom and v.value is not None and _close(got[i], v.value)
+            for v in table[i]
+        )
 
     candidates = [
-        v for v in table[first]
-        if v.value is not None and _close(got[first], v.value)
+        v
+        for v in table[first]
+        if v.value is not None
+        and _close(got[first], v.value)
         and not _close(expected[first], v.value)
     ]
-    best = max(candidates, key=lambda v: sum(explains(v.symptom, i) for i in range(len(cases))),
-               default=None)
+    best = max(
+        candidates, key=lambda v: sum(explains(v.symptom, i) for i in range(len(got))), default=None
+    )
     args, kwargs = cases[first]
     c.fail(
         best.symptom if best else "returns the wrong value",
@@ -551,7 +563,7 @@ def scalar_cases(
         expected=expected[first],
         got=results[first].value,
         hint=best.hint if best and best.hint else hint,
-        note=f"{len(wrong)} of {len(cases)} cases are wrong" if len(wrong) > 1 else "",
+        note=f"{len(wrong)} of {len(got)} cases are wrong" if len(wrong) > 1 else "",
     )
 
 

@@ -25,9 +25,7 @@ def _check_batch(name: str, x: Tensor, width: int, what: str) -> None:
     if not isinstance(x, Tensor):
         raise TypeError(f"{name} expects a torch tensor for {what}, got {type(x).__name__}")
     if x.ndim != 2 or x.shape[1] != width:
-        raise ValueError(
-            f"{name} expects {what} of shape (B, {width}), got {tuple(x.shape)}"
-        )
+        raise ValueError(f"{name} expects {what} of shape (B, {width}), got {tuple(x.shape)}")
 
 
 class CheckMLP(nn.Module):
@@ -86,8 +84,7 @@ class CheckCritic(nn.Module):
         _check_batch("critic(obs, action)", action, self.n_act, "action")
         if obs.shape[0] != action.shape[0]:
             raise ValueError(
-                f"critic(obs, action) got {obs.shape[0]} observations but "
-                f"{action.shape[0]} actions"
+                f"critic(obs, action) got {obs.shape[0]} observations but {action.shape[0]} actions"
             )
         h = torch.tanh(self.hidden(torch.cat([obs, action], dim=1)))
         return self.out(h)  # (B, 1), as a network ending in nn.Linear(..., 1) returns

@@ -31,34 +31,56 @@ def _accel_variants(*args: Any, **kwargs: Any) -> list[Variant]:
     den = inertia + m * l**2
     hint = "eq. 4.11 solved for θ̈: θ̈ = (τ − c·θ̇ + m·g·l·sin θ) / (I + m·l²)."
     return [
-        Variant("gravity has the wrong sign: with θ = 0 upright, +m·g·l·sin θ tips it further",
-                (tau - c * w - m * g * l * math.sin(th)) / den,
-                "eq. 4.11 has −m·g·l·sin θ on the left; moved to the right it is +m·g·l·sin θ "
-                "(θ = 0 is upright, an unstable equilibrium)."),
-        Variant("damping has the wrong sign: friction must slow the pendulum (−c·θ̇)",
-                (tau + c * w + m * g * l * math.sin(th)) / den, hint),
-        Variant("ignores the inertia I in the denominator (I + m·l²)",
-                (tau - c * w + m * g * l * math.sin(th)) / (m * l**2), hint),
-        Variant("uses l + m·l² in the denominator: the lecture's 'l' there is the inertia I",
-                (tau - c * w + m * g * l * math.sin(th)) / (l + m * l**2), hint),
-        Variant("uses m·l instead of m·l² in the denominator",
-                (tau - c * w + m * g * l * math.sin(th)) / (inertia + m * l), hint),
-        Variant("uses cos θ where sin θ belongs",
-                (tau - c * w + m * g * l * math.cos(th)) / den, hint),
-        Variant("treats θ as degrees: the angle is in radians",
-                (tau - c * w + m * g * l * math.sin(math.radians(th))) / den, hint),
+        Variant(
+            "gravity has the wrong sign: with θ = 0 upright, +m·g·l·sin θ tips it further",
+            (tau - c * w - m * g * l * math.sin(th)) / den,
+            "eq. 4.11 has −m·g·l·sin θ on the left; moved to the right it is +m·g·l·sin θ "
+            "(θ = 0 is upright, an unstable equilibrium).",
+        ),
+        Variant(
+            "damping has the wrong sign: friction must slow the pendulum (−c·θ̇)",
+            (tau + c * w + m * g * l * math.sin(th)) / den,
+            hint,
+        ),
+        Variant(
+            "ignores the inertia I in the denominator (I + m·l²)",
+            (tau - c * w + m * g * l * math.sin(th)) / (m * l**2),
+            hint,
+        ),
+        Variant(
+            "uses l + m·l² in the denominator: the lecture's 'l' there is the inertia I",
+            (tau - c * w + m * g * l * math.sin(th)) / (l + m * l**2),
+            hint,
+        ),
+        Variant(
+            "uses m·l instead of m·l² in the denominator",
+            (tau - c * w + m * g * l * math.sin(th)) / (inertia + m * l),
+            hint,
+        ),
+        Variant(
+            "uses cos θ where sin θ belongs", (tau - c * w + m * g * l * math.cos(th)) / den, hint
+        ),
+        Variant(
+            "treats θ as degrees: the angle is in radians",
+            (tau - c * w + m * g * l * math.sin(math.radians(th))) / den,
+            hint,
+        ),
         Variant("forgets to divide by (I + m·l²)", tau - c * w + m * g * l * math.sin(th), hint),
         Variant("forgets the torque τ", (-c * w + m * g * l * math.sin(th)) / den, hint),
-        Variant("uses g/l·sin θ + τ/(m·l²): right only for I = 0 and c = 0",
-                g / l * math.sin(th) + tau / (m * l**2), hint),
-        Variant("ignores the arguments m, l, c, inertia, g (uses the defaults)",
-                pendulum_acceleration(th, w, tau), "use the parameters you are given."),
+        Variant(
+            "uses g/l·sin θ + τ/(m·l²): right only for I = 0 and c = 0",
+            g / l * math.sin(th) + tau / (m * l**2),
+            hint,
+        ),
+        Variant(
+            "ignores the arguments m, l, c, inertia, g (uses the defaults)",
+            pendulum_acceleration(th, w, tau),
+            "use the parameters you are given.",
+        ),
     ]
 
 
-@exercise(
-    "pendulum_acceleration", "04_pendulum", "4.1", "Pendulum dynamics", pendulum_acceleration
-)
+@exercise("pendulum_acceleration", "04_pendulum", "4.1", "Pendulum dynamics", pendulum_acceleration)
 def check_pendulum_acceleration(fn: Any) -> None:
     """Check ``pendulum_acceleration(theta, theta_dot, torque, m, l, c, inertia, g) -> float``."""
     c = Check("pendulum_acceleration", fn)
@@ -71,11 +93,29 @@ def check_pendulum_acceleration(fn: Any) -> None:
         ((u(0.2, 1.2), u(-2.0, -0.5), u(0.5, 2.0)), {}),
         ((u(1.8, 2.9), u(0.3, 1.5), u(-2.0, -0.5)), {}),
         ((math.pi, 0.0, 2.0), {}),
-        ((u(-1.4, -0.3), u(0.5, 2.5), u(-1.0, 1.0)),
-         {"m": u(0.5, 0.9), "l": u(1.2, 1.6), "c": u(0.1, 0.4), "inertia": u(0.1, 0.3),
-          "g": 9.81}),
-        ((u(3.5, 4.5), u(-1.0, -0.2), u(0.5, 1.5), u(1.1, 1.5), u(0.5, 0.8), u(0.05, 0.2),
-          u(0.2, 0.4), 10.0), {}),
+        (
+            (u(-1.4, -0.3), u(0.5, 2.5), u(-1.0, 1.0)),
+            {
+                "m": u(0.5, 0.9),
+                "l": u(1.2, 1.6),
+                "c": u(0.1, 0.4),
+                "inertia": u(0.1, 0.3),
+                "g": 9.81,
+            },
+        ),
+        (
+            (
+                u(3.5, 4.5),
+                u(-1.0, -0.2),
+                u(0.5, 1.5),
+                u(1.1, 1.5),
+                u(0.5, 0.8),
+                u(0.05, 0.2),
+                u(0.2, 0.4),
+                10.0,
+            ),
+            {},
+        ),
     ]
     hint = "eq. 4.11 solved for θ̈: θ̈ = (τ − c·θ̇ + m·g·l·sin θ) / (I + m·l²)."
     scalar_cases(c, _ACC_NAMES, pendulum_acceleration, cases, _accel_variants, hint)
@@ -84,7 +124,13 @@ def check_pendulum_acceleration(fn: Any) -> None:
 
 def _reward_variants(theta: float, theta_dot: float, u_prev: float) -> list[Variant]:
     wrapped = (theta + math.pi) % (2 * math.pi) - math.pi
-    once = theta - 2 * math.pi if theta > math.pi else theta + 2 * math.pi if theta < -math.pi else theta
+    once = (
+        theta - 2 * math.pi
+        if theta > math.pi
+        else theta + 2 * math.pi
+        if theta < -math.pi
+        else theta
+    )
     mod = theta % (2 * math.pi)
 
     def r(th: float, w: float = theta_dot, u: float = u_prev) -> float:
@@ -92,20 +138,35 @@ def _reward_variants(theta: float, theta_dot: float, u_prev: float) -> list[Vari
 
     hint = "eq. 4.12: r = −(θ² + 0.1·θ̇² + 0.001·u²), θ wrapped to [−π, π] first."
     return [
-        Variant("does not wrap θ to [−π, π]: a pendulum that turned once looks far from upright",
-                r(theta), "wrap first: θ = (θ + π) % (2π) − π, or math.atan2(sin θ, cos θ)."),
-        Variant("wraps θ to [0, 2π) instead of [−π, π]: a small negative angle looks like ~2π",
-                r(mod), "θ = (θ + π) % (2π) − π maps to [−π, π)."),
-        Variant("wraps θ only once: angles beyond ±3π need more than one 2π shift",
-                r(once), "use the modulo form (θ + π) % (2π) − π, which wraps any angle."),
-        Variant("uses u instead of u² (the effort term)",
-                -(wrapped**2 + 0.1 * theta_dot**2 + 0.001 * u_prev), hint),
-        Variant("uses θ̇ instead of θ̇²",
-                -(wrapped**2 + 0.1 * theta_dot + 0.001 * u_prev**2), hint),
-        Variant("uses |θ| instead of θ²",
-                -(abs(wrapped) + 0.1 * theta_dot**2 + 0.001 * u_prev**2), hint),
-        Variant("swaps the weights 0.1 (on θ̇²) and 0.001 (on u²)",
-                -(wrapped**2 + 0.001 * theta_dot**2 + 0.1 * u_prev**2), hint),
+        Variant(
+            "does not wrap θ to [−π, π]: a pendulum that turned once looks far from upright",
+            r(theta),
+            "wrap first: θ = (θ + π) % (2π) − π, or math.atan2(sin θ, cos θ).",
+        ),
+        Variant(
+            "wraps θ to [0, 2π) instead of [−π, π]: a small negative angle looks like ~2π",
+            r(mod),
+            "θ = (θ + π) % (2π) − π maps to [−π, π).",
+        ),
+        Variant(
+            "wraps θ only once: angles beyond ±3π need more than one 2π shift",
+            r(once),
+            "use the modulo form (θ + π) % (2π) − π, which wraps any angle.",
+        ),
+        Variant(
+            "uses u instead of u² (the effort term)",
+            -(wrapped**2 + 0.1 * theta_dot**2 + 0.001 * u_prev),
+            hint,
+        ),
+        Variant("uses θ̇ instead of θ̇²", -(wrapped**2 + 0.1 * theta_dot + 0.001 * u_prev**2), hint),
+        Variant(
+            "uses |θ| instead of θ²", -(abs(wrapped) + 0.1 * theta_dot**2 + 0.001 * u_prev**2), hint
+        ),
+        Variant(
+            "swaps the weights 0.1 (on θ̇²) and 0.001 (on u²)",
+            -(wrapped**2 + 0.001 * theta_dot**2 + 0.1 * u_prev**2),
+            hint,
+        ),
         Variant("has the wrong sign: the reward is a negated cost, ≤ 0", -r(wrapped), hint),
         Variant("forgets the effort term 0.001·u²", -(wrapped**2 + 0.1 * theta_dot**2), hint),
     ]
@@ -141,21 +202,40 @@ def _torque_variants(index: Any, torques: tuple[float, ...] = (-2.0, 0.0, 2.0)) 
     default = (-2.0, 0.0, 2.0)
     n = len(torques)
     return [
-        Variant("is off by one (treats the index as 1-based)", torques[(i - 1) % n],
-                "index 0 is the first torque: torques[index]."),
-        Variant("is off by one the other way", torques[(i + 1) % n],
-                "index 0 is the first torque: torques[index]."),
-        Variant("ignores the torques argument (uses -2, 0, 2 whatever is passed)",
-                default[i] if i < 3 else None, "return torques[index] of the tuple you get."),
-        Variant("ignores the torques argument: computes 2·index − 2", 2.0 * i - 2.0,
-                "return torques[index] of the tuple you get."),
-        Variant("reads the torques in reverse order", torques[n - 1 - i],
-                "index 0 is the first torque: torques[index]."),
-        Variant("returns index − 1 instead of a torque", float(i - 1),
-                "look the torque up: torques[index]."),
+        Variant(
+            "is off by one (treats the index as 1-based)",
+            torques[(i - 1) % n],
+            "index 0 is the first torque: torques[index].",
+        ),
+        Variant(
+            "is off by one the other way",
+            torques[(i + 1) % n],
+            "index 0 is the first torque: torques[index].",
+        ),
+        Variant(
+            "ignores the torques argument (uses -2, 0, 2 whatever is passed)",
+            default[i] if i < 3 else None,
+            "return torques[index] of the tuple you get.",
+        ),
+        Variant(
+            "ignores the torques argument: computes 2·index − 2",
+            2.0 * i - 2.0,
+            "return torques[index] of the tuple you get.",
+        ),
+        Variant(
+            "reads the torques in reverse order",
+            torques[n - 1 - i],
+            "index 0 is the first torque: torques[index].",
+        ),
+        Variant(
+            "returns index − 1 instead of a torque",
+            float(i - 1),
+            "look the torque up: torques[index].",
+        ),
         Variant("returns the index itself", float(i), "look the torque up: torques[index]."),
-        Variant("rounds the torque to an int", float(int(torques[i])),
-                "return float(torques[index])."),
+        Variant(
+            "rounds the torque to an int", float(int(torques[i])), "return float(torques[index])."
+        ),
     ]
 
 
@@ -171,8 +251,8 @@ def check_torque_from_index(fn: Any) -> None:
         ((1,), {}),
         ((2,), {}),
         ((np.int64(2),), {}),
-        ((3, custom), {}),
         ((0,), {"torques": custom}),
+        ((3, custom), {}),
         ((1, (-1.5, 1.5)), {}),
     ]
     hint = "the agent's action index picks a torque: torques[index] (N·m)."

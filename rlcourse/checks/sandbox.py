@@ -45,6 +45,7 @@ import sys
 import threading
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -119,7 +120,7 @@ class TensorValue:
 
 @dataclass(frozen=True)
 class ModuleValue:
-    """An ``nn.Module`` as data: parameters and buffers by name (numpy), grad flags per parameter."""
+    """An ``nn.Module`` as data: parameters and buffers by name, grad flags per parameter."""
 
     type: str
     params: dict[str, np.ndarray]
@@ -617,7 +618,11 @@ def run_calls(
     """
     records: list[dict[str, Any]] = []
     use_signal = _signal_usable()
-    with _alarm_handler() if use_signal else contextlib.nullcontext():
+    with (
+        _alarm_handler() if use_signal else contextlib.nullcontext(),
+        warnings.catch_warnings(),  # the student's warnings would only clutter the feedback
+    ):
+        warnings.simplefilter("ignore")
         budget_end = time.monotonic() + BATCH_BUDGET
         stopped: str | None = None
         for args, kwargs, options in calls:
@@ -770,8 +775,19 @@ def _dt(obj: Any) -> Any:
 
 
 _RECORD_KEYS = frozenset(
-    ("value", "args", "kwargs", "grads", "grad_error", "error", "timed_out", "stdout",
-     "stdout_chars", "elapsed", "skipped")
+    (
+        "value",
+        "args",
+        "kwargs",
+        "grads",
+        "grad_error",
+        "error",
+        "timed_out",
+        "stdout",
+        "stdout_chars",
+        "elapsed",
+        "skipped",
+    )
 )
 
 
@@ -811,8 +827,9 @@ def _result_from_record(rec: Any) -> CallResult:
 
 def _invalid_result(reason: str) -> CallResult:
     return CallResult(
-        error=ExceptionInfo("InvalidResult", f"the grading process sent back an invalid record "
-                            f"({reason})")
+        error=ExceptionInfo(
+            "InvalidResult", f"the grading process sent back an invalid record ({reason})"
+        )
     )
 
 
@@ -888,7 +905,9 @@ def loads_records(blob: bytes) -> Any:
 
 
 def call_many(
-    fn: Any, calls: Sequence[tuple[tuple, dict] | tuple[tuple, dict, dict]], timeout: float | None = None
+    fn: Any,
+    calls: Sequence[tuple[tuple, dict] | tuple[tuple, dict, dict]],
+    timeout: float | None = None,
 ) -> list[CallResult]:
     """Run ``fn`` on each ``(args, kwargs[, options])`` of ``calls``; one CallResult per call.
 

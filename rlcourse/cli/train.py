@@ -78,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
         "steps": history.total_steps,
         "wall_time_s": round(history.wall_time, 2),
         "stop_reason": history.stop_reason,
+        "matlab_stop_rule_met": task.first_meets_matlab_rule(history),
         "final_average_reward": history.average_rewards[-1],
         "evaluation": result,
         "config": dataclasses.asdict(agent.config),

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 import secrets
 import sys
 import tempfile
@@ -38,8 +39,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--jobs",
         "-j",
         type=int,
-        default=1,
-        help="notebooks graded in parallel (pytest-xdist -n; 0 = in this process)",
+        default=os.cpu_count() or 1,
+        help="notebooks graded in parallel (pytest-xdist -n; default: one per core, "
+        "%(default)s here; 0 = in this process, for debugging)",
     )
     parser.add_argument("--course", type=Path, default=Path("course"), help="official notebooks")
     parser.add_argument("--seed", type=int, default=None, help="grading seed (default: random)")
@@ -123,7 +125,14 @@ def grade_class(
         {"student": s.student, "notebook": s.notebook, "path": str(s.path), "note": s.note}
         for s in found
     ]
-    payload = {"seed": seed, "settings": asdict(settings), "course": encode_course(course)}
+    payload = {
+        "seed": seed,
+        "settings": asdict(settings),
+        "course": encode_course(course),
+        # content hashes, taken before any student code runs: a notebook that another
+        # notebook's code rewrites during the run is refused, not graded
+        "hashes": {str(i): s.sha256() for i, s in enumerate(found)},
+    }
     trusted = [course_dir, Path(__file__).resolve().parents[1]]
     before = _fingerprint(trusted)
     start = time.monotonic()
@@ -165,8 +174,11 @@ def grade_class(
             args += ["-p", "no:xdist"]
         code = pytest.main(args, plugins=[collector]) if entries else 0
         collector.close()
-        if code in (pytest.ExitCode.INTERRUPTED, pytest.ExitCode.INTERNAL_ERROR,
-                    pytest.ExitCode.USAGE_ERROR):
+        if code in (
+            pytest.ExitCode.INTERRUPTED,
+            pytest.ExitCode.INTERNAL_ERROR,
+            pytest.ExitCode.USAGE_ERROR,
+        ):
             raise RuntimeError(f"grading stopped: pytest exited with {code!r}")
         for _index, row in sorted(collector.rows.items()):
             rows.append(SubmissionGrade.from_dict(row))

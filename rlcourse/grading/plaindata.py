@@ -12,12 +12,15 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
+import stat
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["PlainDataError", "dump", "dumps", "load", "loads"]
+__all__ = ["PlainDataError", "dump", "dumps", "load", "loads", "read_regular_file"]
 
 _ARRAY_KEY = "__rlcourse_ndarray__"
 _FLOAT_KEY = "__rlcourse_float__"
@@ -95,6 +98,13 @@ def loads(data: bytes) -> Any:
     if len(data) > MAX_BYTES:
         raise PlainDataError(f"result of {len(data)} bytes is larger than {MAX_BYTES}")
     try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            unpacked = sum(member.file_size for member in archive.infolist())
+    except (zipfile.BadZipFile, ValueError) as exc:
+        raise PlainDataError(f"not a plain-data archive: {exc}") from exc
+    if unpacked > MAX_BYTES:
+        raise PlainDataError(f"archive unpacks to {unpacked} bytes, more than {MAX_BYTES}")
+    try:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in archive.files}
     except Exception as exc:  # a corrupt or forged file: zip, npy or pickle errors
@@ -111,6 +121,29 @@ def loads(data: bytes) -> Any:
     return _decode(document, arrays)
 
 
+def read_regular_file(path: str | Path, limit: int = MAX_BYTES) -> bytes:
+    """The bytes of a regular file, at most ``limit`` of them, without following symlinks.
+
+    Refuses FIFOs, devices and symlinks (reading a FIFO planted by a student's process would
+    block the grader forever).
+    """
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0))
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise PlainDataError(f"{path} is not a regular file")
+        if info.st_size > limit:
+            raise PlainDataError(f"{path} is larger than {limit} bytes")
+        with os.fdopen(fd, "rb", closefd=False) as f:
+            return f.read(limit + 1)
+    finally:
+        os.close(fd)
+
+
 def load(path: str | Path) -> Any:
-    """Read a file written by :func:`dump`."""
-    return loads(Path(path).read_bytes())
+    """Read a file written by :func:`dump` (a regular file, size-limited)."""
+    try:
+        data = read_regular_file(path)
+    except OSError as exc:
+        raise PlainDataError(f"cannot read {path}: {exc}") from exc
+    return loads(data)

@@ -100,6 +100,7 @@ class SubmissionItem(pytest.Item):
             self.entry["student"],
             course[self.entry["notebook"]],
             Settings(**_PAYLOAD["settings"]),
+            sha256=_PAYLOAD.get("hashes", {}).get(self.name),
         )
         if self.entry.get("note"):
             grade.notes.insert(0, self.entry["note"])

@@ -185,13 +185,21 @@ def _choose_exercise_cell(
     """Index of the student cell holding ``ex`` and how it was found."""
     placeholder = _norm(ex.placeholder)
     claimed = [i for i, c in cells if _claims(c, ex.name)]
-    if claimed:
-        edited = [i for i in claimed if _norm(dict(cells)[i].source) != placeholder]
-        return (edited or claimed)[-1], "metadata"
-    defining = [i for i, c in cells if _defines(c.source, ex.name)]
+    edited = [i for i in claimed if _norm(dict(cells)[i].source) != placeholder]
+    if edited:
+        return edited[-1], "metadata"
+    # The exercise cell is gone, lost its metadata, or was left as distributed while the
+    # student wrote the function in a cell of their own: the last such cell that defines it.
+    defining = [
+        i
+        for i, c in cells
+        if i not in claimed
+        and _rl(c).get("role") in (None, "exercise")
+        and _defines(c.source, ex.name)
+    ]
     if defining:
         return defining[-1], "definition"
-    return None, ""
+    return (claimed[-1], "metadata") if claimed else (None, "")
 
 
 def plan(nb: Any, official: OfficialNotebook) -> Plan:

@@ -80,6 +80,7 @@ class SubmissionGrade:
     notes: list[str] = field(default_factory=list)
     cells: list[dict[str, Any]] = field(default_factory=list)  # cells that failed to run
     seconds: float = 0.0
+    timing: dict[str, float] = field(default_factory=dict)  # where the seconds went
 
     @property
     def points(self) -> float:
@@ -224,6 +225,14 @@ class _Run:
         self.session, self.settings, self.deadline = session, settings, deadline
         self.replay: list[PlanCell] = []
         self.broken = ""
+        self.timing = {"kernel_start": 0.0, "cells": 0.0, "kernel_checks": 0.0, "grading": 0.0}
+
+    def start(self) -> None:
+        began = time.monotonic()
+        try:
+            self.session.start()
+        finally:
+            self.timing["kernel_start"] += time.monotonic() - began
 
     def left(self) -> float:
         return self.deadline - time.monotonic()
@@ -232,7 +241,11 @@ class _Run:
         limit = min(self.settings.cell_timeout, self.left())
         if limit <= 0:
             return Outcome("timeout", evalue="notebook time limit reached")
+        began = time.monotonic()
         outcome = self.session.run(cell.source, limit)
+        self.timing["kernel_checks" if cell.kind == "check" else "cells"] += (
+            time.monotonic() - began
+        )
         if outcome.status == "timeout" and self.left() <= 0:
             outcome.evalue = "notebook time limit reached"
         if outcome.ok and (cell.kind == "setup" or cell.helper):
@@ -247,7 +260,7 @@ class _Run:
             self.broken = "notebook time limit reached"
             return
         try:
-            self.session.start()
+            self.start()
         except Exception as exc:  # noqa: BLE001
             self.broken = f"the kernel could not be restarted ({exc})"
             return
@@ -277,15 +290,19 @@ def grade_submission(
     official: OfficialNotebook,
     settings: Settings | None = None,
     *,
+    sha256: str | None = None,
     check_for: Callable[[str], Callable[[Any], Any]] = _check_for,
 ) -> SubmissionGrade:
-    """Grade one student's notebook against the official notebook ``official``."""
+    """Grade one student's notebook against the official notebook ``official``.
+
+    ``sha256``: the file's hash when the class was discovered (a changed file is refused).
+    """
     settings = settings or Settings()
     start = time.monotonic()
     grade = SubmissionGrade(student, official.name, str(path))
     grade.exercises = [ExerciseGrade(ex.name, ex.number, ex.points) for ex in official.exercises]
     by_name = {ex.name: ex for ex in grade.exercises}
-    nb, error = load_submission(path, official)
+    nb, error = load_submission(path, official, sha256)
     if nb is None:
         grade.status, grade.error = "invalid", error
         for ex in grade.exercises:
@@ -309,7 +326,7 @@ def grade_submission(
         )
         run = _Run(session, settings, start + settings.notebook_timeout)
         try:
-            session.start()
+            run.start()
             for cell in todo.cells:
                 if not pending:
                     break
@@ -325,7 +342,9 @@ def grade_submission(
                         ex.status, ex.message = _outcome_grade(*cell_outcomes[name])
                     else:
                         remote = RemoteFunction(session, name, private, settings.call_margin)
+                        began = time.monotonic()
                         ex.status, ex.message = decide(name, check_for(name), remote)
+                        run.timing["grading"] += time.monotonic() - began
                         if not session.alive:
                             run.recover()
                     ex.reason = _first_line(ex.message) if ex.status != "pass" else ""
@@ -349,6 +368,7 @@ def grade_submission(
             grade.notes.append(f"grader error while running the notebook: {exc!r}")
         finally:
             session.stop()
+        grade.timing = {k: round(v, 3) for k, v in run.timing.items()}
         why = run.broken or "the notebook stopped before this exercise's check"
         if run.left() <= 0:
             why = f"notebook time limit ({settings.notebook_timeout:.0f} s) reached"

@@ -9,6 +9,7 @@ ignored (hidden files, ``.ipynb_checkpoints`` and ``__MACOSX`` are skipped).
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -17,12 +18,14 @@ from typing import Any
 
 import nbformat
 
+from rlcourse.grading.plaindata import PlainDataError, read_regular_file
 from rlcourse.grading.restore import OfficialNotebook
 
 __all__ = ["Stray", "Submission", "discover", "load_submission"]
 
 SKIPPED = {".ipynb_checkpoints", "__MACOSX", "__pycache__"}
 COURSE = "rlcourse"
+MAX_NOTEBOOK_BYTES = 256 * 1024 * 1024
 
 
 @dataclass(frozen=True)
@@ -33,6 +36,13 @@ class Submission:
     notebook: str  # official name, e.g. "02_dqn"
     path: Path
     note: str = ""
+
+    def sha256(self) -> str | None:
+        """The hash of the file's content now (None if it cannot be read)."""
+        try:
+            return hashlib.sha256(read_regular_file(self.path, MAX_NOTEBOOK_BYTES)).hexdigest()
+        except (OSError, PlainDataError):
+            return None
 
 
 @dataclass(frozen=True)
@@ -141,13 +151,21 @@ def _has_course_cells(nb: Any, official: OfficialNotebook) -> bool:
     return False
 
 
-def load_submission(path: str | Path, official: OfficialNotebook) -> tuple[Any, str]:
-    """Read a submitted notebook: ``(notebook, "")`` or ``(None, why it cannot be graded)``."""
+def load_submission(
+    path: str | Path, official: OfficialNotebook, sha256: str | None = None
+) -> tuple[Any, str]:
+    """Read a submitted notebook: ``(notebook, "")`` or ``(None, why it cannot be graded)``.
+
+    With ``sha256`` (taken when the class was discovered), a file whose content changed since
+    is refused: another notebook's code may have written to it during the run.
+    """
     path = Path(path)
     try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        return None, f"unreadable file: {exc.strerror or exc}"
+        raw = read_regular_file(path, MAX_NOTEBOOK_BYTES)
+    except (OSError, PlainDataError) as exc:
+        return None, f"unreadable file: {getattr(exc, 'strerror', None) or exc}"
+    if sha256 is not None and hashlib.sha256(raw).hexdigest() != sha256:
+        return None, "the file changed while the class was being graded; grade it again"
     if not raw.strip():
         return None, "empty file (0 bytes): ask the student to save and upload again"
     try:

@@ -91,11 +91,13 @@ def plot_reward_shapes(
 
     Args:
         error: (N,) error values on the x axis.
-        rewards: label → (N,) reward values for ``error``.
+        rewards: label → (N,) reward values for ``error``. The first entry is the reference
+            (e.g. the plain QR reward): drawn dashed in black, on top of the others.
     """
     ax = _axes(ax, (6.0, 3.5))
-    for label, values in rewards.items():
-        ax.plot(error, np.asarray(values, dtype=float), label=label)
+    for k, (label, values) in enumerate(rewards.items()):
+        style = {"color": "k", "ls": "--", "lw": 1.5, "zorder": 3} if k == 0 else {"lw": 2.0}
+        ax.plot(error, np.asarray(values, dtype=float), label=label, **style)
     ax.axhline(0.0, color="grey", lw=0.6)
     ax.set(title=title, xlabel=xlabel, ylabel="reward r")
     ax.legend(fontsize="small")

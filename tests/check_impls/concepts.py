@@ -56,9 +56,9 @@ def vac_ignores_max_turn(rng, p_forward, max_turn):
 
 
 def vac_global_random(rng, p_forward, max_turn):
-    if np.random.random() < p_forward:
+    if np.random.random() < p_forward:  # noqa: NPY002 - the mistake under test
         return ("forward", 0.0)
-    return ("rotate", float(np.random.uniform(-max_turn, max_turn)))
+    return ("rotate", float(np.random.uniform(-max_turn, max_turn)))  # noqa: NPY002 - the mistake under test
 
 
 def vac_python_random(rng, p_forward, max_turn):
@@ -234,8 +234,8 @@ def eg_non_greedy(q_values, epsilon, rng):
 
 
 def eg_global(q_values, epsilon, rng):
-    if np.random.rand() < epsilon:
-        return int(np.random.randint(len(q_values)))
+    if np.random.rand() < epsilon:  # noqa: NPY002 - the mistake under test
+        return int(np.random.randint(len(q_values)))  # noqa: NPY002 - the mistake under test
     return int(np.argmax(q_values))
 
 

@@ -32,6 +32,11 @@ def params(table: dict) -> list:
     for name, items in table.items():
         for item in items:
             fn = item[0] if isinstance(item, tuple) else item
-            out.append(pytest.param(name, *(item if isinstance(item, tuple) else (item,)),
-                                    id=f"{name}-{fn.__name__}"))
+            out.append(
+                pytest.param(
+                    name,
+                    *(item if isinstance(item, tuple) else (item,)),
+                    id=f"{name}-{fn.__name__}",
+                )
+            )
     return out
