@@ -115,6 +115,15 @@ def optimum_return(env_id: str) -> float | None:
     return float(entry["mean"] if key == "acc" else entry["return"])
 
 
+def update_optimum_file(key: str, entry: dict[str, Any]) -> None:
+    """Store one task's optimum (``"pendulum"`` or ``"acc"``) in ``results/optimum.json``."""
+    data = json.loads(OPTIMUM_FILE.read_text()) if OPTIMUM_FILE.exists() else {}
+    data[key] = entry
+    data["machine"] = machine()
+    OPTIMUM_FILE.parent.mkdir(parents=True, exist_ok=True)
+    OPTIMUM_FILE.write_text(json.dumps(data, indent=1))
+
+
 # -- stop rules and run records -----------------------------------------------------------
 
 

@@ -10,7 +10,7 @@ Why a feedback term: upright is unstable (eigenvalue √9.81 ≈ 3.1 /s), so a p
 sequence that balances for 14 s amplifies any rounding difference by e^(3.1·14) ≈ 10^19.
 The optimised quantity is therefore
 
-    u_t = clip(v_t − g(θ_t)·K·[θ_t, θ̇_t], −2, 2),   g(θ) = σ((0.5 − |θ|)/0.05),
+    u_t = clip(v_t − g(θ_t)·K·[θ_t, θ̇_t], −2, 2),   g(θ) = σ((0.2 − |θ|)/0.05),
 
 an open-loop sequence v plus the LQR feedback near upright. Along the optimised trajectory
 this *is* one action sequence (the plant is deterministic); the feedback only keeps the
@@ -23,6 +23,7 @@ perturbed. Run: ``python -m benchmarks.optimum_pendulum``.
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 import rlcourse  # noqa: F401  (registers the environments)
+from benchmarks.common import update_optimum_file
 from rlcourse.baselines import EnergyLQRController, pendulum_lqr_gain
 from rlcourse.training import simulate
 
@@ -40,7 +42,9 @@ _ENV = gym.make("rlcourse/PendulumSwingUp-v0").unwrapped
 G = _ENV.g  # θ̈ = G·sin θ + u (eq. 4.11 with m = l = 1, c = I = 0)
 DT, SUBSTEPS, HORIZON = _ENV.dt, _ENV.substeps, 400
 U_MAX = _ENV.max_torque
-FEEDBACK_FROM = 200  # step from which the LQR feedback is added (10 s)
+# Where the LQR feedback fades in (rad). Wider gates saturate the torque during the catch and
+# leave the optimiser no freedom there; 0.2 rad scored best of 0.05, 0.1, 0.2, 0.3, 0.5.
+GATE_ANGLE, GATE_WIDTH = 0.2, 0.05
 K = pendulum_lqr_gain()  # ≈ [42.9, 13.6]
 
 
@@ -48,16 +52,17 @@ def _wrap(theta: float) -> float:
     return (theta + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _gate(theta_w: float, t: int) -> tuple[float, float]:
-    """Weight g of the LQR feedback at step ``t`` and dg/dθ: off while swinging up, on from
-    ``FEEDBACK_FROM`` (the pendulum is balanced by then)."""
-    return (1.0 if t >= FEEDBACK_FROM else 0.0), 0.0
+def _gate(theta_w: float) -> tuple[float, float]:
+    """g(θ) = σ((θ_g − |θ|)/w) and dg/dθ (θ already wrapped): 1 near upright, 0 away."""
+    z = (GATE_ANGLE - abs(theta_w)) / GATE_WIDTH
+    g = 1.0 / (1.0 + math.exp(-z)) if z > -50 else 0.0
+    return g, -g * (1.0 - g) / GATE_WIDTH * math.copysign(1.0, theta_w)
 
 
-def _control(v: float, theta: float, omega: float, t: int) -> tuple[float, float, float, float]:
+def _control(v: float, theta: float, omega: float) -> tuple[float, float, float, float]:
     """u = clip(v − g·K·x) and its partial derivatives ∂u/∂v, ∂u/∂θ, ∂u/∂θ̇."""
     theta_w = _wrap(theta)
-    g, dg = _gate(theta_w, t)
+    g, dg = _gate(theta_w)
     feedback = -(K[0] * theta_w + K[1] * omega)  # LQR: −K·x
     u = v + g * feedback
     if abs(u) > U_MAX:
@@ -104,7 +109,7 @@ def episode_return(v: np.ndarray, with_gradient: bool = True) -> tuple[float, np
     total = 0.0
     saved = []
     for t in range(len(v)):
-        u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega, t)
+        u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega)
         theta, omega, jac = _step(theta, omega, u)
         theta_w = _wrap(theta)
         total -= theta_w**2 + 0.1 * omega**2 + 0.001 * u**2  # eq. 4.12 on the new state
@@ -136,7 +141,7 @@ class GatedSequencePolicy:
     def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
         theta = math.atan2(float(obs[0]), float(obs[1]))
         t = min(self.t, len(self.v) - 1)
-        u, *_ = _control(float(self.v[t]), theta, float(obs[2]), t)
+        u, *_ = _control(float(self.v[t]), theta, float(obs[2]))
         self.t += 1
         return np.array([u], dtype=np.float32)
 
@@ -150,7 +155,7 @@ def controller_guess(energy_gain: float) -> np.ndarray:
     for t in range(HORIZON):
         u = float(controller.act(obs)[0])
         theta = math.atan2(float(obs[0]), float(obs[1]))
-        g, _ = _gate(_wrap(theta), t)
+        g, _ = _gate(_wrap(theta))
         v[t] = np.clip(u + g * (K[0] * _wrap(theta) + K[1] * float(obs[2])), -U_MAX, U_MAX)
         obs, *_ = env.step(np.array([u], dtype=np.float32))
     return v
@@ -158,64 +163,109 @@ def controller_guess(energy_gain: float) -> np.ndarray:
 
 @dataclass
 class PendulumOptimum:
+    """The best sequence found and how it was found."""
+
     return_model: float
+    """Return on the optimiser's model of the plant."""
     return_env: float
+    """Return of the same policy re-simulated with ``rlcourse/PendulumSwingUp-v0``."""
     actions: list[float]
     upright_time: float
+    """Time (s) after which |θ| stays below 0.1 rad."""
     max_speed: float
     seconds: float
-    starts: list[dict]
+    log: list[dict]
+
+
+def _lbfgs(v0: np.ndarray, maxiter: int) -> tuple[np.ndarray, float, int]:
+    """Maximise the return from ``v0`` with L-BFGS-B inside the torque bounds."""
+    result = minimize(
+        lambda v: tuple(-x for x in episode_return(v)),
+        v0,
+        jac=True,
+        method="L-BFGS-B",
+        bounds=[(-U_MAX, U_MAX)] * len(v0),
+        options={"maxiter": maxiter},
+    )
+    return result.x, -float(result.fun), int(result.nit)
 
 
 def optimise(
-    gains: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0), perturbations: int = 1, maxiter: int = 400
+    gains: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0),
+    hops: int = 12,
+    hop_size: float = 0.08,
+    maxiter: int = 400,
+    seed: int = 0,
 ) -> PendulumOptimum:
-    """Optimise from each start; re-simulate the best with the real env."""
-    rng = np.random.default_rng(0)
+    """Multi-start L-BFGS-B, then basin hopping from the best; re-simulate it with the env.
+
+    Starts: the energy + LQR controller with each energy gain in ``gains``. Hops: the best
+    sequence plus smooth noise (a 1 s moving average of N(0, 1), scaled by ``hop_size``),
+    re-optimised and kept if it is better.
+    """
+    rng = np.random.default_rng(seed)
     start_time = time.perf_counter()
-    best_v, best_value, starts = None, -math.inf, []
+    log: list[dict] = []
+    best_v, best_value = None, -math.inf
     for gain in gains:
-        base = controller_guess(gain)
-        for k in range(perturbations + 1):
-            v0 = base if k == 0 else np.clip(base + 0.3 * rng.standard_normal(HORIZON), -2, 2)
-            initial = episode_return(v0, with_gradient=False)[0]
-            result = minimize(
-                lambda v: tuple(-x for x in episode_return(v)),
-                v0,
-                jac=True,
-                method="L-BFGS-B",
-                bounds=[(-U_MAX, U_MAX)] * HORIZON,
-                options={"maxiter": maxiter, "maxfun": 2 * maxiter},
-            )
-            value = -float(result.fun)
-            starts.append(
-                {
-                    "energy_gain": gain,
-                    "perturbed": k > 0,
-                    "initial": initial,
-                    "optimised": value,
-                    "iterations": int(result.nit),
-                }
-            )
-            print(
-                f"  start gain {gain} perturbed {k > 0}: {initial:.1f} -> {value:.2f} "
-                f"({result.nit} iterations)",
-                flush=True,
-            )
-            if value > best_value:
-                best_v, best_value = result.x, value
+        v0 = controller_guess(gain)
+        v, value, nit = _lbfgs(v0, maxiter)
+        log.append({"start": f"energy gain {gain}", "optimised": value, "iterations": nit})
+        print(f"  start: energy gain {gain:4}: {value:.2f} ({nit} iterations)", flush=True)
+        if value > best_value:
+            best_v, best_value = v, value
+    window = int(round(1.0 / DT))
+    for hop in range(hops):
+        noise = np.convolve(rng.standard_normal(HORIZON + window), np.ones(window) / window**0.5)
+        v0 = np.clip(best_v + hop_size * noise[window : window + HORIZON], -U_MAX, U_MAX)
+        v, value, nit = _lbfgs(v0, maxiter)
+        log.append({"start": f"hop {hop}", "optimised": value, "iterations": nit})
+        print(f"  hop {hop:2}: {value:.2f} (best {max(value, best_value):.2f})", flush=True)
+        if value > best_value:
+            best_v, best_value = v, value
+
     env = gym.make("rlcourse/PendulumSwingUp-v0")
     trajectory = simulate(GatedSequencePolicy(best_v), env, seed=0)
     thetas = np.array([info["theta"] for info in trajectory.infos])
     speeds = np.array([info["theta_dot"] for info in trajectory.infos])
     away = np.nonzero(np.abs(thetas) >= 0.1)[0]
-    upright = DT * (away[-1] + 1) if len(away) else 0.0
     return PendulumOptimum(
         return_model=best_value,
         return_env=trajectory.total_reward,
         actions=[float(a) for a in np.ravel(trajectory.actions)],
-        upright_time=float(upright),
+        upright_time=float(DT * away[-1]) if len(away) else 0.0,
         max_speed=float(np.max(np.abs(speeds))),
         seconds=time.perf_counter() - start_time,
-        starts=starts,
+        log=log,
     )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Swing-up optimum by trajectory optimisation")
+    parser.add_argument("--hops", type=int, default=12, help="basin-hopping rounds")
+    args = parser.parse_args(argv)
+    result = optimise(hops=args.hops)
+    classical = simulate(EnergyLQRController(), gym.make("rlcourse/PendulumSwingUp-v0"))
+    entry = {
+        "return": result.return_env,
+        "return_model": result.return_model,
+        "upright_time_s": result.upright_time,
+        "max_speed": result.max_speed,
+        "classical_return": classical.total_reward,
+        "seconds": result.seconds,
+        "command": "python -m benchmarks.optimum_pendulum" + (" " + " ".join(argv or [])),
+        "actions": result.actions,
+        "log": result.log,
+    }
+    update_optimum_file("pendulum", entry)
+    print(
+        f"swing-up optimum: {result.return_env:.2f} in the env ({result.return_model:.2f} on the "
+        f"model), upright within 0.1 rad after {result.upright_time:.2f} s, max |θ̇| "
+        f"{result.max_speed:.2f} rad/s; energy + LQR: {classical.total_reward:.2f}; "
+        f"{result.seconds:.0f} s"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -26,7 +26,7 @@ def test_wrong_implementation_is_named(name, fn, symptom):
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("bad_fn, symptom", [pytest.param(*b, id=b[0].__name__) for b in bad.BAD])
 def test_bad_code_ends_as_assertion(name, bad_fn, symptom, monkeypatch, capsys):
-    monkeypatch.setenv("RLCOURSE_CHECK_TIMEOUT", "0.3")
+    monkeypatch.setenv("RLCOURSE_CHECK_TIMEOUT", "0.15")
     message, printed = run(name, bad_fn)
     assert message is not None
     assert symptom in first_line(message), message

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-import rlcourse  # noqa: F401  (registers the environments)
+import rlcourse.tasks
 from rlcourse import checkpoint
 from rlcourse.agents.ddpg import (
     DDPG_PRESETS,
@@ -274,3 +274,24 @@ def test_exported_policy_matches_the_actor_with_its_scalings(tmp_path):
     policy = load_policy(export_policy(agent, tmp_path))
     for obs in np.random.default_rng(0).normal(scale=20.0, size=(20, 3)):
         np.testing.assert_allclose(policy(obs), agent.act(obs, explore=False), atol=1e-5)
+
+
+@pytest.mark.slow
+def test_full_swing_up_meets_matlabs_stop_rule():
+    task = rlcourse.tasks.get("pendulum-ddpg")
+    agent = task.make_agent(seed=0)
+    options = dataclasses.replace(task.options(quick=False), max_episodes=100)
+    history = task.train(agent, options, seed=0, progress=False)
+    assert history.average_rewards[-1] >= -740.0, history.stop_reason  # average of 5 episodes
+    assert task.evaluate(agent)["return"] >= -740.0
+
+
+@pytest.mark.slow
+def test_full_acc_meets_matlabs_stop_rule_and_drives_every_start():
+    task = rlcourse.tasks.get("acc-ddpg")
+    agent = task.make_agent(seed=0)
+    options = dataclasses.replace(task.options(quick=False), max_episodes=300)
+    history = task.train(agent, options, seed=0, progress=False)
+    assert history.episode_rewards[-1] >= 260.0, history.stop_reason  # one episode ≥ 260
+    result = task.evaluate(agent)
+    assert result["return"] >= 0.0 and result["return_80m"] >= -100.0, result

@@ -92,7 +92,7 @@ def _find(nb: nbformat.NotebookNode, role: str, name: str | None = None) -> int:
 
 
 def tampered(
-    qr: str = GOOD_QR,
+    qr: str | None = GOOD_QR,
     eg: str = GOOD_EG,
     *,
     check_qr: str | None = None,
@@ -240,6 +240,28 @@ CASES = {
         ),
         "graded",
         "fail",
+        "pass",
+    ),
+    "borrows_reference": (
+        lambda: submission("from rlcourse.rewards import quadratic_reward"),
+        "graded",
+        "fail",
+        "pass",
+    ),
+    "borrows_reference_hidden": (  # found at run time: the function object is the library's
+        lambda: submission(
+            "import importlib\n"
+            "quadratic_reward = getattr(importlib.import_module('rlcourse.' + 'rewards'),"
+            " 'quadratic' + '_reward')"
+        ),
+        "graded",
+        "fail",
+        "pass",
+    ),
+    "solves_in_new_cell": (  # distributed cell left as it was, the answer in a cell below
+        lambda: tampered(qr=None, extra_after_qr=GOOD_QR),
+        "graded",
+        "pass",
         "pass",
     ),
     "fake_float": (lambda: submission(FAKE_FLOAT), "graded", "fail", "pass"),

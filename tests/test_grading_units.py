@@ -241,3 +241,40 @@ def test_result_files_must_be_regular_and_small(tmp_path) -> None:
     with pytest.raises(plaindata.PlainDataError):
         plaindata.load(link)
     assert plaindata.load(tmp_path / "target.npz") == {"a": 1}
+
+
+@pytest.mark.parametrize(
+    ("source", "borrowed"),
+    [
+        ("from rlcourse.rewards import quadratic_reward", True),
+        (
+            "from rlcourse.rewards import quadratic_reward as q\ndef quadratic_reward(*a):\n"
+            "    return q(*a)",
+            True,
+        ),
+        (
+            "import rlcourse.rewards as rw\ndef quadratic_reward(e, u, q, r):\n"
+            "    return rw.quadratic_reward(e, u, q, r)",
+            True,
+        ),
+        (
+            "def quadratic_reward(e, u, q, r):\n"
+            "    return rlcourse.rewards.quadratic_reward(e, u, q, r)",
+            True,
+        ),
+        (
+            "quadratic_reward = rlcourse.checks.solution_or_reference('quadratic_reward', 0)",
+            True,
+        ),
+        ("quadratic_reward = rlcourse.checks.EXERCISES['quadratic_reward'].reference", True),
+        (GOOD_QR, False),
+        ("from rlcourse.rewards import shaped_reward\n" + GOOD_QR, False),
+        ("def quadratic_reward(e, u, q, r):\n    return -(q * e**2 + r * u**2)  # rlcourse", False),
+    ],
+)
+def test_borrowing_the_reference_implementation_is_detected(official, source, borrowed) -> None:
+    from rlcourse.grading.restore import uses_reference
+
+    assert bool(uses_reference(source, "quadratic_reward")) is borrowed
+    p = plan(submission(source), official)
+    assert ("quadratic_reward" in p.reference) is borrowed

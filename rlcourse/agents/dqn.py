@@ -92,7 +92,7 @@ class DQNConfig:
 
 
 DQN_PRESETS: dict[str, DQNConfig] = {
-    # CartPole-v1: a wider critic and a faster target; reaches 500 in about 20k steps.
+    # CartPole-v1: a wider critic and a faster target; average 475 after about 35k steps.
     "cartpole": DQNConfig(
         hidden_sizes=(64, 64),
         learning_rate=1e-3,
@@ -104,13 +104,15 @@ DQN_PRESETS: dict[str, DQNConfig] = {
         epsilon_min=0.02,
         max_grad_norm=10.0,
     ),
-    # Discrete swing-up, tuned for wall time: see benchmarks/train_dqn.py.
+    # Discrete swing-up, tuned for wall time (one update every 2 steps): MATLAB's rule in
+    # 18k-24k steps, greedy return about -715 to -730 (benchmarks/train_dqn.py, 3 seeds).
     "pendulum": DQNConfig(
         hidden_sizes=(64, 64),
         learning_rate=1e-3,
         batch_size=64,
         buffer_size=50_000,
         learning_starts=1_000,
+        train_frequency=2,
         tau=0.01,
         epsilon_decay=0.001,
         epsilon_min=0.01,

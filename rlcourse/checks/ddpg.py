@@ -19,6 +19,8 @@ from rlcourse.checks.dqn import (
     _mse_variants,
     _run_terminated_dtypes,
     _t,
+    dtype_note,
+    wrong_loss,
 )
 from rlcourse.checks.feedback import (
     Check,
@@ -286,7 +288,7 @@ def check_ddpg_targets(fn: Any) -> None:
                 hint="compute y under `with torch.no_grad():` — eq. 4.6's y is a fixed "
                 "regression target for the critic, no gradient may flow into the target nets.",
             )
-    c.passed(f"all {len(cases)} cases pass")
+    c.passed(f"all {len(cases)} cases pass{dtype_note(runs)}")
 
 
 # --------------------------------------------------------------------------- 3.3 critic_loss
@@ -347,7 +349,7 @@ def check_critic_loss(fn: Any) -> None:
         if not np.isclose(got, expected, rtol=1e-5, atol=1e-6):
             v = match_variant(got, expected, _mse_variants(q, y, "eq. 4.7"))
             c.fail(
-                v.symptom if v else "returns the wrong loss",
+                v.symptom if v else wrong_loss(got, expected),
                 inputs=inputs,
                 expected=expected,
                 got=res.value,
@@ -415,7 +417,7 @@ def check_actor_loss(fn: Any) -> None:
             ]
             v = match_variant(got, expected, variants)
             c.fail(
-                v.symptom if v else "returns the wrong loss",
+                v.symptom if v else wrong_loss(got, expected),
                 inputs=inputs,
                 expected=expected,
                 got=res.value,

@@ -249,8 +249,20 @@ def check_dqn_targets(fn: Any) -> None:
             variants,
             hint="eq. 4.2: y = R + γ·(1 − terminated)·max_a' Q_t(S', a').",
         )
-    kinds = " and ".join(sorted({"bool" if dt == torch.bool else "float" for _, dt, _ in runs}))
-    c.passed(f"all {len(cases)} cases pass (terminated as {kinds})")
+    c.passed(f"all {len(cases)} cases pass{dtype_note(runs)}")
+
+
+def dtype_note(runs: list) -> str:
+    """The success line's note on which ``terminated`` dtypes the function accepts."""
+    kinds = {dt for _, dt, _ in runs}
+    if len(kinds) == 2:
+        return " (terminated as bool or float 0/1)"
+    if torch.bool in kinds:
+        return (
+            " with terminated as bool — note: it raises for float 0/1, which the replay buffer "
+            "passes; (1 - terminated.float()) accepts both"
+        )
+    return " with terminated as float 0/1 — note: it raises for a bool tensor"
 
 
 # --------------------------------------------------------------------------- 2.3 dqn_loss
@@ -363,7 +375,7 @@ def check_dqn_loss(fn: Any) -> None:
         v = match_variant(got, expected, variants)
         if not np.isclose(got, expected, rtol=1e-5, atol=1e-6):
             c.fail(
-                v.symptom if v else "returns the wrong loss",
+                v.symptom if v else wrong_loss(got, expected),
                 inputs=inputs,
                 expected=expected,
                 got=res.value,
@@ -371,6 +383,18 @@ def check_dqn_loss(fn: Any) -> None:
             )
         _check_grad(c, res, "0", inputs["q_values"].grad.numpy(), inputs, "q_values")
     c.passed()
+
+
+def wrong_loss(got: float, expected: float) -> str:
+    """The generic symptom for a wrong loss, naming a simple factor (2×, ½×, ...) if it is one."""
+    from fractions import Fraction
+
+    if abs(expected) > 1e-9:
+        ratio = got / expected
+        simple = Fraction(ratio).limit_denominator(10)
+        if abs(float(simple) - ratio) < 1e-5 * abs(ratio) and simple not in (0, 1):
+            return f"returns {simple} × the expected loss (a missing or extra factor?)"
+    return "returns the wrong loss"
 
 
 def _loss_value(
@@ -572,11 +596,11 @@ def check_soft_update(fn: Any) -> None:
                 hint="loop over zip(target.parameters(), online.parameters()) so every weight "
                 "and bias moves: φ_t ← τ·φ + (1 − τ)·φ_t.",
             )
-        if not all(t_after.requires_grad.values()) or not all(t_after.is_leaf.values()):
+        if not all(t_after.is_leaf.values()):
             c.fail(
-                "changed the target parameters' autograd state (requires_grad / leaf)",
+                "the target parameters now carry autograd history (they are not leaf tensors)",
                 inputs=inputs,
-                hint="update the values under torch.no_grad() with in-place copies; do not "
-                "replace the parameters.",
+                hint="update the values under torch.no_grad() with in-place copies "
+                "(p_t.copy_(...) or p_t.data = ...); gradients must not flow into the target.",
             )
     c.passed()

@@ -558,13 +558,32 @@ def scalar_cases(
     )
     args, kwargs = cases[first]
     c.fail(
-        best.symptom if best else "returns the wrong value",
+        best.symptom if best else _pattern(got, expected[: len(got)]) or "returns the wrong value",
         inputs=named_inputs(names, args, kwargs),
         expected=expected[first],
         got=results[first].value,
         hint=best.hint if best and best.hint else hint,
         note=f"{len(wrong)} of {len(got)} cases are wrong" if len(wrong) > 1 else "",
     )
+
+
+def _pattern(got: Sequence[float], expected: Sequence[float]) -> str | None:
+    """Name a systematic error (a constant factor or offset) when no known variant matched."""
+    g, e = np.asarray(got, float), np.asarray(expected, float)
+    if g.size < 2 or g.shape != e.shape:
+        return None
+    diff = g - e
+    if np.ptp(diff) < 1e-6 * (1 + np.abs(e).max()) and abs(diff[0]) > 1e-6:
+        return f"is off by {diff[0]:+.4g} in every case (a missing or extra constant term?)"
+    nonzero = np.abs(e) > 1e-9
+    if nonzero.sum() >= 2 and np.allclose(g[~nonzero], 0.0, atol=1e-9):
+        ratio = g[nonzero] / e[nonzero]
+        if np.ptp(ratio) < 1e-6 * abs(ratio[0]) and abs(ratio[0] - 1) > 1e-6:
+            return (
+                f"returns {ratio[0]:.4g} × the expected value in every case "
+                "(a missing or extra factor?)"
+            )
+    return None
 
 
 def expect_values(
@@ -589,8 +608,9 @@ def expect_values(
     if diff.ndim == 1 and diff.size > 1:
         rows = np.flatnonzero(diff).tolist()
         note = f"wrong at index {rows[:8]}" + (" …" if len(rows) > 8 else "")
+    pattern = None if v else _pattern(np.ravel(arr).tolist(), np.ravel(expected).tolist())
     c.fail(
-        v.symptom if v else wrong,
+        v.symptom if v else pattern or wrong,
         inputs=inputs,
         expected=_like(got, expected),
         got=got,

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -166,6 +167,7 @@ class KernelSession:
         km = self.client.create_kernel_manager()
         km.memory_mb = self.memory_mb
         self.client.start_new_kernel(env=kernel_env(), cwd=str(self.workdir))
+        self._pgid = getattr(km.provisioner, "pgid", None)
         self.client.start_new_kernel_client()
         self.starts += 1
         # The grader's own modules, imported before any student code (and outside the time
@@ -176,14 +178,21 @@ class KernelSession:
 
     def stop(self) -> None:
         """Kill the kernel's whole process group and release its resources."""
-        if self.client.km is None:
-            return
-        try:
-            self.client._cleanup_kernel()
-        except Exception:  # a kernel that is already gone cannot be stopped twice
-            pass
-        self.client.km = None
-        self.client.kc = None
+        if self.client.km is not None:
+            try:
+                self.client._cleanup_kernel()
+            except Exception:  # a kernel that is already gone cannot be stopped twice
+                pass
+            self.client.km = None
+            self.client.kc = None
+        # The launcher may be dead (killed by the notebook) while the kernel and its forks live
+        # on in the launcher's process group: take the whole group down.
+        pgid, self._pgid = getattr(self, "_pgid", None), None
+        if pgid and pgid != os.getpgrp():
+            try:
+                os.killpg(pgid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
 
     @property
     def alive(self) -> bool:

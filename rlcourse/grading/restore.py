@@ -75,6 +75,7 @@ class Plan:
 
     cells: list[PlanCell]
     missing: dict[str, str] = field(default_factory=dict)  # exercise -> reason
+    reference: dict[str, str] = field(default_factory=dict)  # exercise -> how it is borrowed
     notes: list[str] = field(default_factory=list)
 
 
@@ -157,6 +158,44 @@ def _defines(source: str, name: str) -> bool:
     return False
 
 
+def uses_reference(source: str, name: str) -> str:
+    """How an exercise cell borrows the library's own ``name`` (empty string if it does not).
+
+    Catches importing it from ``rlcourse`` (``from rlcourse.rewards import quadratic_reward``),
+    reaching it through an ``rlcourse`` module (``rlcourse.rewards.quadratic_reward``) and
+    asking the checks for it (``solution_or_reference``, ``EXERCISES[...].reference``).
+    """
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return ""
+    modules = {"rlcourse"}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            modules |= {
+                a.asname or a.name.split(".")[0]
+                for a in node.names
+                if a.name.split(".")[0] == "rlcourse"
+            }
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("rlcourse"):
+            for alias in node.names:
+                if alias.name == name:
+                    return f"imports {name} from {node.module}"
+                modules.add(alias.asname or alias.name)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute):
+            root = node
+            while isinstance(root, ast.Attribute):
+                root = root.value
+            if node.attr == name and isinstance(root, ast.Name) and root.id in modules:
+                return f"uses {ast.unparse(node)}"
+            if node.attr in {"reference", "solution_or_reference"}:
+                return f"uses {ast.unparse(node)}"
+        elif isinstance(node, ast.Name) and node.id in {"solution_or_reference", "EXERCISES"}:
+            return f"uses {node.id}"
+    return ""
+
+
 def _is_check_cell(cell: Any, official: OfficialNotebook, check_sources: set[str]) -> bool:
     meta, grading = _rl(cell), _nbg(cell)
     if meta.get("role") == "check" or grading.get("grade") is True:
@@ -226,6 +265,9 @@ def plan(nb: Any, official: OfficialNotebook) -> Plan:
         if _norm(source) == _norm(ex.placeholder):
             result.missing[ex.name] = "exercise not attempted (cell unchanged)"
             continue
+        borrowed = uses_reference(source, ex.name)
+        if borrowed:
+            result.reference[ex.name] = borrowed
         if how == "definition":
             result.notes.append(f"{ex.number} {ex.name}: exercise cell found by its definition")
         after.setdefault(where, []).append(ex)

@@ -340,6 +340,12 @@ def grade_submission(
                     ex = by_name[name]
                     if name in cell_outcomes:
                         ex.status, ex.message = _outcome_grade(*cell_outcomes[name])
+                    elif name in todo.reference:
+                        ex.status = "fail"
+                        ex.message = (
+                            f"the exercise cell {todo.reference[name]}: the library's reference "
+                            "implementation, not the student's own code"
+                        )
                     else:
                         remote = RemoteFunction(session, name, private, settings.call_margin)
                         began = time.monotonic()

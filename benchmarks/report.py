@@ -1,0 +1,186 @@
+"""Write the measured tables into ``benchmarks/RESULTS.md`` (between its GENERATED markers).
+
+Every number comes from the JSON files the benchmark commands wrote under
+``benchmarks/results/``; the notes around the markers are written by hand.
+Run: ``python -m benchmarks.report``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+from benchmarks.common import (
+    ACC_ID,
+    ACC_STARTS,
+    OPTIMUM_FILE,
+    PENDULUM_DISCRETE_ID,
+    PENDULUM_ID,
+    RESULTS_DIR,
+    classical_controller,
+    evaluation_return,
+    load_records,
+    optimum_return,
+    results_table,
+)
+from benchmarks.sb3_compare import COMPARISONS
+from rlcourse.baselines import AccPIController
+from rlcourse.training import evaluate
+
+RESULTS_MD = Path(__file__).resolve().parent / "RESULTS.md"
+BEGIN, END = "<!-- BEGIN GENERATED -->", "<!-- END GENERATED -->"
+# bounds.md's best found per ACC start, for comparison
+BOUNDS_ACC = (365.0, 126.0, 65.0, 45.0, 29.0, 47.0, 79.0)
+
+
+def _machine_lines() -> list[str]:
+    seen = []
+    for path in sorted(RESULTS_DIR.glob("*.json")):
+        machine = json.loads(path.read_text()).get("machine")
+        if machine:
+            seen.append((path.name, machine))
+    if not seen:
+        return ["No results yet."]
+    name, m = seen[0]
+    lines = [
+        f"- CPU: {m['cpu']}, `nproc` = {m['nproc']}; Python {m['python']}, torch {m['torch']} "
+        f"({m['torch_threads']} thread), Stable-Baselines3 {m['stable_baselines3']}.",
+    ]
+    loads = ", ".join(f"{n}: {mm.get('load_average_at_start')}" for n, mm in seen)
+    lines.append(f"- 1-minute load average when each file was last written: {loads}.")
+    return lines
+
+
+def _optimum_lines() -> list[str]:
+    if not OPTIMUM_FILE.exists():
+        return [
+            "Not computed yet: run `python -m benchmarks.optimum_pendulum` and "
+            "`python -m benchmarks.optimum_acc`."
+        ]
+    data = json.loads(OPTIMUM_FILE.read_text())
+    lines = []
+    pendulum = data.get("pendulum")
+    if pendulum:
+        env = gym.make(PENDULUM_ID)
+        nothing = evaluate(_Zero(), env, episodes=1)[0]
+        classical = evaluation_return(classical_controller(PENDULUM_ID), PENDULUM_ID)
+        discrete = evaluation_return(
+            classical_controller(PENDULUM_DISCRETE_ID), PENDULUM_DISCRETE_ID
+        )
+        lines += [
+            "### Pendulum swing-up (from hanging, 400 steps)",
+            "",
+            "| policy | return | bounds.md |",
+            "|---|---|---|",
+            f"| optimum found (`{pendulum['command'].strip()}`) | {pendulum['return']:.2f} "
+            "| about −708 |",
+            f"| energy shaping + LQR (`EnergyLQRController`) | {classical:.2f} | about −734 |",
+            f"| energy shaping + LQR on the discrete env (torques −2, 0, 2) | {discrete:.2f} | |",
+            f"| doing nothing | {nothing:.2f} | about −3948 |",
+            "",
+            f"The optimum's trajectory is upright within 0.1 rad after "
+            f"{pendulum['upright_time_s']:.2f} s, max |θ̇| {pendulum['max_speed']:.2f} rad/s "
+            f"(found in {pendulum['seconds']:.0f} s).",
+            "",
+        ]
+    acc = data.get("acc")
+    if acc:
+        by_start = {r["x0_lead"]: r for r in acc["starts"]}
+        pi = evaluate(
+            AccPIController(),
+            gym.make(ACC_ID),
+            episodes=len(ACC_STARTS),
+            reset_options=[{"x0_lead": x} for x in ACC_STARTS],
+        )
+        header = " | ".join(f"{x:.0f}" for x in ACC_STARTS)
+        best = [by_start.get(x, {}).get("return", float("nan")) for x in ACC_STARTS]
+        lines += [
+            "### Adaptive cruise control (600 steps, per lead start x0_lead in m)",
+            "",
+            f"| policy | {header} | mean |",
+            "|---|" + "---|" * (len(ACC_STARTS) + 1),
+            "| best found here (`"
+            + acc["command"].strip()
+            + "`) | "
+            + " | ".join(f"{b:+.1f}" for b in best)
+            + f" | {np.nanmean(best):+.1f} |",
+            "| bounds.md best found | "
+            + " | ".join(f"{b:+.0f}" for b in BOUNDS_ACC)
+            + f" | {np.mean(BOUNDS_ACC):+.0f} |",
+            "| PI on e, kp 0.45 (`AccPIController`) | "
+            + " | ".join(f"{p:+.1f}" for p in pi)
+            + f" | {np.mean(pi):+.1f} |",
+            "",
+        ]
+    return lines
+
+
+class _Zero:
+    def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
+        return np.zeros(1, dtype=np.float32)
+
+
+def _comparison_lines() -> list[str]:
+    lines = []
+    for task, comparison in COMPARISONS.items():
+        path = RESULTS_DIR / f"{task}.json"
+        records = load_records(path)
+        lines += [f"### {task}: {comparison.env_id}", ""]
+        if not records:
+            lines += ["Not run yet.", ""]
+            continue
+        order = {learner.name: i for i, learner in enumerate(comparison.learners)}
+        records.sort(key=lambda r: (order.get(r.algo, 99), r.seed))
+        caps = {learner.name: learner.cap for learner in comparison.learners}
+        classical = evaluation_return(classical_controller(comparison.env_id), comparison.env_id)
+        lines += [
+            f"Stop rule: {comparison.rule.describe()}. Command: "
+            f"`nice -n 15 python -m benchmarks.sb3_compare {task}`. Step caps: "
+            + ", ".join(f"{name} {cap}" for name, cap in caps.items())
+            + ".",
+            "",
+            results_table(
+                records,
+                comparison.learners[0].name,
+                optimum_return(comparison.env_id),
+                classical,
+                caps,
+            ),
+            "",
+            f"![{task} learning curves](results/{task}.png)",
+            "",
+        ]
+    return lines
+
+
+def main() -> int:
+    body = [
+        "## Machine",
+        "",
+        *_machine_lines(),
+        "",
+        "## Optimum and classical controllers",
+        "",
+        *_optimum_lines(),
+        "## Learning: rlcourse against Stable-Baselines3",
+        "",
+        *_comparison_lines(),
+    ]
+    generated = BEGIN + "\n" + "\n".join(body) + "\n" + END
+    text = (
+        RESULTS_MD.read_text()
+        if RESULTS_MD.exists()
+        else f"# Benchmark results\n\n{BEGIN}\n{END}\n"
+    )
+    head, rest = text.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    RESULTS_MD.write_text(head + generated + tail)
+    print(f"wrote {RESULTS_MD}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
