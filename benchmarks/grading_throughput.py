@@ -109,6 +109,9 @@ def main() -> None:
                 for key, value in r.get("timing", {}).items():
                     totals[key] = totals.get(key, 0.0) + value
             busy = sum(r["seconds"] for r in rows)
+            reasons = {e["reason"] for r in rows for e in r["exercises"] if e["status"] != "pass"}
+            for reason in sorted(reasons)[:5]:
+                say(f"  NOT PASSED: {reason}")
             say(
                 f"--jobs {jobs}: wall {wall:.1f} s, {wall / n:.2f} s per submission, "
                 f"{statuses.count('pass')}/{len(statuses)} exercises passed"

@@ -121,11 +121,16 @@ SCHEDULE: tuple[tuple[float, float], ...] = (
 )
 
 
-def anneal(problem: AccProblem, u0: np.ndarray, maxiter: int = 300) -> tuple[np.ndarray, float]:
-    """Follow the smoothing schedule from ``u0``; return the best exact sequence met."""
+def anneal(
+    problem: AccProblem,
+    u0: np.ndarray,
+    maxiter: int = 150,
+    schedule: tuple[tuple[float, float], ...] = SCHEDULE,
+) -> tuple[np.ndarray, float]:
+    """Follow the smoothing ``schedule`` from ``u0``; return the best exact sequence met."""
     u = np.clip(u0, A_MIN, A_MAX)
     best_u, best = u, problem.exact_return(u)
-    for tau_b, tau_d in SCHEDULE:
+    for tau_b, tau_d in schedule:
         result = minimize(
             lambda z, tb=tau_b, td=tau_d: tuple(-q for q in problem.smooth_return(z, tb, td)),
             u,
@@ -221,20 +226,33 @@ class SequencePolicy:
         return np.array([a], dtype=np.float32)
 
 
+def _improve(problem: AccProblem, u0: np.ndarray, schedule: tuple) -> tuple[np.ndarray, float]:
+    """Anneal from ``u0`` through ``schedule``, then polish the mode/bonus QP three times."""
+    u, value = anneal(problem, u0, schedule=schedule)
+    for widen in (0.0, 0.2, 0.0):
+        u, value = polish(problem, u, widen)
+    return u, value
+
+
 def optimise_start(
-    x0_lead: float, gains: tuple[float, ...] = (0.2, 0.45, 1.0), hops: int = 6, seed: int = 0
+    x0_lead: float, gains: tuple[float, ...] = (0.45, 1.0), hops: int = 2, seed: int = 0
 ) -> dict:
-    """Best sequence for one lead start, re-simulated with the env."""
+    """Best sequence for one lead start, re-simulated with the env.
+
+    Starts from the PI controller's sequence with each gain; then ``hops`` restarts from the
+    best plus smooth noise (2 s moving average, σ = 0.2 m/s²) annealed from a middle width.
+    """
     rng = np.random.default_rng(seed)
     problem = AccProblem.build(x0_lead)
     best_u, best = None, -math.inf
     for kp in gains:
-        u, value = anneal(problem, pi_sequence(x0_lead, kp))
+        u, value = _improve(problem, pi_sequence(x0_lead, kp), SCHEDULE)
         if value > best:
             best_u, best = u, value
+    window = 20
     for _ in range(hops):
-        noise = np.convolve(rng.standard_normal(HORIZON + 20), np.ones(20) / 20.0**0.5)
-        u, value = anneal(problem, best_u + 0.3 * noise[20 : 20 + HORIZON])
+        noise = np.convolve(rng.standard_normal(HORIZON + window), np.ones(window) / window**0.5)
+        u, value = _improve(problem, best_u + 0.2 * noise[window : window + HORIZON], SCHEDULE[2:])
         if value > best:
             best_u, best = u, value
     env = gym.make("rlcourse/AdaptiveCruiseControl-v0")
@@ -250,7 +268,7 @@ def optimise_start(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="ACC optimum by trajectory optimisation")
-    parser.add_argument("--hops", type=int, default=6, help="restarts around the best")
+    parser.add_argument("--hops", type=int, default=2, help="restarts around the best")
     parser.add_argument("--starts", type=float, nargs="+", default=list(ACC_STARTS))
     args = parser.parse_args(argv)
     start = time.perf_counter()

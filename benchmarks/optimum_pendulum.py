@@ -52,17 +52,19 @@ def _wrap(theta: float) -> float:
     return (theta + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _gate(theta_w: float) -> tuple[float, float]:
+def _gate(theta_w: float, angle: float = GATE_ANGLE) -> tuple[float, float]:
     """g(θ) = σ((θ_g − |θ|)/w) and dg/dθ (θ already wrapped): 1 near upright, 0 away."""
-    z = (GATE_ANGLE - abs(theta_w)) / GATE_WIDTH
+    z = (angle - abs(theta_w)) / GATE_WIDTH
     g = 1.0 / (1.0 + math.exp(-z)) if z > -50 else 0.0
     return g, -g * (1.0 - g) / GATE_WIDTH * math.copysign(1.0, theta_w)
 
 
-def _control(v: float, theta: float, omega: float) -> tuple[float, float, float, float]:
+def _control(
+    v: float, theta: float, omega: float, angle: float = GATE_ANGLE
+) -> tuple[float, float, float, float]:
     """u = clip(v − g·K·x) and its partial derivatives ∂u/∂v, ∂u/∂θ, ∂u/∂θ̇."""
     theta_w = _wrap(theta)
-    g, dg = _gate(theta_w)
+    g, dg = _gate(theta_w, angle)
     feedback = -(K[0] * theta_w + K[1] * omega)  # LQR: −K·x
     u = v + g * feedback
     if abs(u) > U_MAX:
@@ -103,13 +105,15 @@ def _step(theta: float, omega: float, u: float) -> tuple[float, float, np.ndarra
     return theta, omega, np.stack([dth, dw])
 
 
-def episode_return(v: np.ndarray, with_gradient: bool = True) -> tuple[float, np.ndarray]:
+def episode_return(
+    v: np.ndarray, with_gradient: bool = True, angle: float = GATE_ANGLE
+) -> tuple[float, np.ndarray]:
     """Return of the sequence ``v`` (shape (400,)) from hanging, and d(return)/dv."""
     theta, omega = math.pi, 0.0
     total = 0.0
     saved = []
     for t in range(len(v)):
-        u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega)
+        u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega, angle)
         theta, omega, jac = _step(theta, omega, u)
         theta_w = _wrap(theta)
         total -= theta_w**2 + 0.1 * omega**2 + 0.001 * u**2  # eq. 4.12 on the new state
@@ -131,8 +135,9 @@ def episode_return(v: np.ndarray, with_gradient: bool = True) -> tuple[float, np
 class GatedSequencePolicy:
     """The optimised sequence as a policy: u_t = clip(v_t − g(θ)·K·x), t counted by ``act``."""
 
-    def __init__(self, v: np.ndarray) -> None:
+    def __init__(self, v: np.ndarray, angle: float = GATE_ANGLE) -> None:
         self.v = np.asarray(v, dtype=np.float64)
+        self.angle = angle
         self.t = 0
 
     def reset(self) -> None:
@@ -141,7 +146,7 @@ class GatedSequencePolicy:
     def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
         theta = math.atan2(float(obs[0]), float(obs[1]))
         t = min(self.t, len(self.v) - 1)
-        u, *_ = _control(float(self.v[t]), theta, float(obs[2]))
+        u, *_ = _control(float(self.v[t]), theta, float(obs[2]), self.angle)
         self.t += 1
         return np.array([u], dtype=np.float32)
 
@@ -173,14 +178,17 @@ class PendulumOptimum:
     upright_time: float
     """Time (s) after which |θ| stays below 0.1 rad."""
     max_speed: float
+    gate_angle: float
     seconds: float
     log: list[dict]
 
 
-def _lbfgs(v0: np.ndarray, maxiter: int) -> tuple[np.ndarray, float, int]:
+def _lbfgs(
+    v0: np.ndarray, maxiter: int, angle: float = GATE_ANGLE
+) -> tuple[np.ndarray, float, int]:
     """Maximise the return from ``v0`` with L-BFGS-B inside the torque bounds."""
     result = minimize(
-        lambda v: tuple(-x for x in episode_return(v)),
+        lambda v: tuple(-x for x in episode_return(v, True, angle)),
         v0,
         jac=True,
         method="L-BFGS-B",
@@ -190,16 +198,31 @@ def _lbfgs(v0: np.ndarray, maxiter: int) -> tuple[np.ndarray, float, int]:
     return result.x, -float(result.fun), int(result.nit)
 
 
+def regate(v: np.ndarray, angle: float, new_angle: float) -> np.ndarray:
+    """The v that gives the same torques as ``v`` when the gate opens at ``new_angle``."""
+    theta, omega = math.pi, 0.0
+    out = np.zeros(len(v))
+    for t in range(len(v)):
+        u, *_ = _control(float(v[t]), theta, omega, angle)
+        g_new, _ = _gate(_wrap(theta), new_angle)
+        out[t] = np.clip(u + g_new * (K[0] * _wrap(theta) + K[1] * omega), -U_MAX, U_MAX)
+        theta, omega, _ = _step(theta, omega, u)
+    return out
+
+
 def optimise(
-    gains: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0),
-    hops: int = 12,
+    gains: tuple[float, ...] = (0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.7, 1.0, 2.0, 5.0),
+    hops: int = 0,
+    angles: tuple[float, ...] = (0.15, 0.25, 0.1, 0.3, 0.2),
     hop_size: float = 0.08,
     maxiter: int = 400,
     seed: int = 0,
 ) -> PendulumOptimum:
     """Multi-start L-BFGS-B, then basin hopping from the best; re-simulate it with the env.
 
-    Starts: the energy + LQR controller with each energy gain in ``gains``. Hops: the best
+    Starts: the energy + LQR controller with each energy gain in ``gains``. Continuation: the
+    best trajectory re-expressed for each feedback gate angle in ``angles`` and re-optimised
+    (moving the gate moves the optimiser's freedom during the catch). Hops: the best
     sequence plus smooth noise (a 1 s moving average of N(0, 1), scaled by ``hop_size``),
     re-optimised and kept if it is better.
     """
@@ -214,18 +237,25 @@ def optimise(
         print(f"  start: energy gain {gain:4}: {value:.2f} ({nit} iterations)", flush=True)
         if value > best_value:
             best_v, best_value = v, value
+    angle = GATE_ANGLE
+    for new_angle in angles:  # continuation: the same trajectory, the feedback gate moved
+        v, value, nit = _lbfgs(regate(best_v, angle, new_angle), maxiter, new_angle)
+        log.append({"start": f"gate {new_angle}", "optimised": value, "iterations": nit})
+        print(f"  gate {new_angle} rad: {value:.2f} (best {max(value, best_value):.2f})")
+        if value > best_value:
+            best_v, best_value, angle = v, value, new_angle
     window = int(round(1.0 / DT))
     for hop in range(hops):
         noise = np.convolve(rng.standard_normal(HORIZON + window), np.ones(window) / window**0.5)
         v0 = np.clip(best_v + hop_size * noise[window : window + HORIZON], -U_MAX, U_MAX)
-        v, value, nit = _lbfgs(v0, maxiter)
+        v, value, nit = _lbfgs(v0, maxiter, angle)
         log.append({"start": f"hop {hop}", "optimised": value, "iterations": nit})
         print(f"  hop {hop:2}: {value:.2f} (best {max(value, best_value):.2f})", flush=True)
         if value > best_value:
             best_v, best_value = v, value
 
     env = gym.make("rlcourse/PendulumSwingUp-v0")
-    trajectory = simulate(GatedSequencePolicy(best_v), env, seed=0)
+    trajectory = simulate(GatedSequencePolicy(best_v, angle), env, seed=0)
     thetas = np.array([info["theta"] for info in trajectory.infos])
     speeds = np.array([info["theta_dot"] for info in trajectory.infos])
     away = np.nonzero(np.abs(thetas) >= 0.1)[0]
@@ -235,6 +265,7 @@ def optimise(
         actions=[float(a) for a in np.ravel(trajectory.actions)],
         upright_time=float(DT * away[-1]) if len(away) else 0.0,
         max_speed=float(np.max(np.abs(speeds))),
+        gate_angle=angle,
         seconds=time.perf_counter() - start_time,
         log=log,
     )
@@ -242,7 +273,7 @@ def optimise(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Swing-up optimum by trajectory optimisation")
-    parser.add_argument("--hops", type=int, default=12, help="basin-hopping rounds")
+    parser.add_argument("--hops", type=int, default=0, help="basin-hopping rounds")
     args = parser.parse_args(argv)
     result = optimise(hops=args.hops)
     classical = simulate(EnergyLQRController(), gym.make("rlcourse/PendulumSwingUp-v0"))
@@ -251,6 +282,7 @@ def main(argv: list[str] | None = None) -> int:
         "return_model": result.return_model,
         "upright_time_s": result.upright_time,
         "max_speed": result.max_speed,
+        "gate_angle": result.gate_angle,
         "classical_return": classical.total_reward,
         "seconds": result.seconds,
         "command": "python -m benchmarks.optimum_pendulum" + (" " + " ".join(argv or [])),

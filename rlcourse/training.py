@@ -398,6 +398,7 @@ def train(
                     episodes=options.evaluation_episodes,
                     seed=options.evaluation_seed,
                     reset_options=options.evaluation_reset_options,
+                    max_steps=options.max_steps_per_episode,
                 )
                 history.evaluations.append((episode, float(np.mean(returns))))
             history.elapsed.append(time.perf_counter() - start)

@@ -91,3 +91,26 @@ def test_acc_evaluation_uses_the_seven_lead_starts():
     task = tasks.get("acc-ddpg")
     starts = [o["x0_lead"] for o in task.evaluation_reset_options]
     assert starts == [41.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0]
+
+
+def test_stop_and_eval_flags_replace_the_stop_rule(tmp_path):
+    out = tmp_path / "stop.pt"
+    args = ["train", "cliffwalking-qlearning", "--out", str(out), "--no-progress"]
+    args += ["--stop", "EpisodeCount=4", "--stop", "EvaluationStatistic=-1000", "--eval-every", "2"]
+    assert main(args) == 0
+    manifest = json.loads(out.with_suffix(".json").read_text())
+    assert manifest["episodes"] == 4
+    assert manifest["stop_reason"].startswith("EpisodeCount 4 >= 4 and EvaluationStatistic")
+    assert (
+        "--stop EpisodeCount=4 --stop EvaluationStatistic=-1000 --eval-every 2"
+        in (manifest["command"])
+    )
+
+
+def test_bad_stop_flag_is_a_clear_error(tmp_path, capsys):
+    args = ["train", "cliffwalking-sarsa", "--out", str(tmp_path / "x.pt"), "--stop", "Reward"]
+    assert main(args) == 2
+    assert "CRITERIA=VALUE" in capsys.readouterr().err
+    args[-1] = "BestReward=3"
+    assert main(args) == 2
+    assert "unknown stop_criteria 'BestReward'" in capsys.readouterr().err

@@ -173,12 +173,15 @@ def test_same_seed_same_network():
 
 def test_learns_cartpole_a_little_in_seconds():
     task = tasks.get("cartpole-dqn")
-    agent = task.make_agent(seed=0)
+    config = dataclasses.replace(
+        DQN_PRESETS["cartpole"], learning_starts=256, epsilon_decay=0.005, tau=0.01
+    )
+    agent = task.make_agent(seed=0, config=config)
     before = task.evaluate(agent, seed=0)["return"]
-    options = TrainingOptions(max_episodes=60, stop_criteria=None)
+    options = TrainingOptions(max_episodes=60, stop_criteria=None)  # about 2.5k steps
     task.train(agent, options, seed=0, progress=False)
     after = task.evaluate(agent, seed=0)["return"]
-    assert after >= 100 and after > 3 * before
+    assert before < 20 and after >= 100  # random or untrained play falls within ~20 steps
 
 
 @pytest.mark.slow

@@ -25,6 +25,7 @@ COURSE = ROOT / "course"
 NOTEBOOKS = ("01_concepts", "02_dqn", "03_ddpg", "04_pendulum", "05_acc")
 HARD_LIMIT_S = 180.0  # each notebook must run in under 3 minutes in quick mode
 KERNEL_TIMEOUT_S = 240  # per cell; the hard limit above is what the test asserts
+NOT_DONE = ("not implemented", "notimplementederror")  # how a check reports a blank exercise
 
 
 def _quick_env() -> dict[str, str]:
@@ -125,7 +126,7 @@ def test_course_notebook_fails_only_at_its_check_cells(name, monkeypatch):
                 problems.append(f"{where} passed although its exercise is not done")
             elif errors[0].ename not in assertion_names:
                 problems.append(f"{where} raised {errors[0].ename}, expected AssertionError")
-            elif "not implemented" not in errors[0].evalue.lower():
+            elif not any(k in errors[0].evalue.lower() for k in NOT_DONE):
                 problems.append(f"{where} failed for another reason: {errors[0].evalue[:300]}")
             else:
                 failed_checks += 1

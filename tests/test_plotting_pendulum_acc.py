@@ -78,6 +78,23 @@ def test_swing_up_figure_has_three_labelled_axes_and_a_legend_per_controller(swi
     assert steps[0].get_data().values.shape == (len(swing_up.actions),)
 
 
+def test_swing_up_angle_is_drawn_without_wrapping_jumps_and_ends_wrapped(swing_up):
+    s = pendulum_plots.pendulum_signals(swing_up)
+    fig = pendulum_plots.plot_swing_up(swing_up)
+    _, theta = fig.axes[0].lines[0].get_data()
+    assert np.all(np.isfinite(theta)) and np.max(np.abs(np.diff(theta))) < 1.0
+    assert -np.pi <= theta[-1] < np.pi
+    np.testing.assert_allclose(np.cos(theta), np.cos(s.theta), atol=1e-12)
+
+
+def test_continuous_angle_keeps_a_full_turn_visible():
+    turning = np.linspace(np.pi, -3 * np.pi, 200)  # one and a bit turns, ending hanging
+    wrapped = (turning + np.pi) % (2 * np.pi) - np.pi
+    unwrapped = pendulum_plots.continuous_angle(wrapped)
+    assert np.ptp(unwrapped) == pytest.approx(4 * np.pi)
+    assert -np.pi - 1e-9 <= unwrapped[-1] <= np.pi
+
+
 def test_filmstrip_draws_one_labelled_pose_per_time(swing_up):
     fig = pendulum_plots.plot_filmstrip(swing_up, times=[0.0, 1.0, 2.0])
     assert len(fig.axes) == 3

@@ -242,10 +242,10 @@ class DDPGAgent(BaseAgent):
         self.actor_target = copy.deepcopy(self.actor)  # θ_t = θ
         self.critic_target = copy.deepcopy(self.critic)  # φ_t = φ
         self.actor_optimizer = torch.optim.Adam(
-            self.actor.parameters(), lr=cfg.actor_lr, weight_decay=cfg.weight_decay
+            self.actor.parameters(), lr=cfg.actor_lr, weight_decay=cfg.weight_decay, fused=True
         )
         self.critic_optimizer = torch.optim.Adam(
-            self.critic.parameters(), lr=cfg.critic_lr, weight_decay=cfg.weight_decay
+            self.critic.parameters(), lr=cfg.critic_lr, weight_decay=cfg.weight_decay, fused=True
         )
         self.buffer = ReplayBuffer(cfg.buffer_size, (n_obs,), (n_act,))
         self.noise = self._make_noise()
@@ -339,7 +339,7 @@ class DDPGAgent(BaseAgent):
         self.critic_optimizer.step()
         loss_pi = self.actor_loss_fn(self.actor, self.critic, obs)  # eq. 4.8
         self.actor_optimizer.zero_grad()
-        loss_pi.backward()  # also fills the critic's .grad; zeroed before its next step
+        loss_pi.backward(inputs=list(self.actor.parameters()))  # ∇θ only; φ is not updated
         self._clip(self.actor)
         self.actor_optimizer.step()
         self.soft_update_fn(self.critic_target, self.critic, cfg.tau)  # eq. 4.9

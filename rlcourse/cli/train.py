@@ -21,6 +21,7 @@ import torch
 import rlcourse
 from rlcourse import checkpoint, tasks
 from rlcourse.config import use_single_thread
+from rlcourse.training import TrainingOptions
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -35,6 +36,50 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default=None, help="agent preset (default: task's)")
     parser.add_argument("--quick", action="store_true", help="tiny budget, for smoke tests")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument(
+        "--stop",
+        action="append",
+        metavar="CRITERIA=VALUE",
+        help="replace the task's stop rule, e.g. --stop AverageReward=-740; repeat the flag to "
+        "require several (EvaluationStatistic is the mean greedy evaluation return)",
+    )
+    parser.add_argument(
+        "--eval-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run the task's greedy evaluation every N episodes during training",
+    )
+
+
+def _apply_stop_and_eval(
+    options: TrainingOptions, task: tasks.Task, stop: list[str] | None, eval_every: int | None
+) -> TrainingOptions:
+    """``options`` with the ``--stop`` rules and ``--eval-every`` evaluation applied."""
+    changes: dict[str, Any] = {}
+    if stop:
+        criteria, values = [], []
+        for item in stop:
+            name, sep, value = item.partition("=")
+            try:
+                values.append(float(value))
+            except ValueError:
+                sep = ""
+            if not sep:
+                raise ValueError(f"--stop {item!r}: write CRITERIA=VALUE, e.g. AverageReward=-740")
+            criteria.append(name)
+        changes["stop_criteria"] = criteria[0] if len(criteria) == 1 else tuple(criteria)
+        changes["stop_value"] = values[0] if len(values) == 1 else tuple(values)
+        if "EvaluationStatistic" in criteria and eval_every is None:
+            eval_every = 1
+    if eval_every is not None:
+        if eval_every < 1:
+            raise ValueError(f"--eval-every must be ≥ 1, got {eval_every}")
+        resets = task.evaluation_reset_options
+        changes["evaluation_frequency"] = eval_every
+        changes["evaluation_episodes"] = len(resets) if resets else task.evaluation_episodes
+        changes["evaluation_reset_options"] = resets
+    return dataclasses.replace(options, **changes) if changes else options
 
 
 def _command(args: argparse.Namespace) -> str:
@@ -44,6 +89,10 @@ def _command(args: argparse.Namespace) -> str:
     parts += ["--out", str(args.out)]
     if args.preset is not None:
         parts += ["--preset", args.preset]
+    for item in args.stop or []:
+        parts += ["--stop", item]
+    if args.eval_every is not None:
+        parts += ["--eval-every", str(args.eval_every)]
     if args.quick:
         parts.append("--quick")
     return shlex.join(parts)
@@ -64,6 +113,11 @@ def run(args: argparse.Namespace) -> int:
     options = task.options(quick=True if args.quick else None, preset=args.preset)
     if args.episodes is not None:
         options = dataclasses.replace(options, max_episodes=args.episodes)
+    try:
+        options = _apply_stop_and_eval(options, task, args.stop, args.eval_every)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     out = Path(args.out)
     preset = args.preset or task.default_preset
 

@@ -215,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
             settings=settings,
             progress=not args.no_progress,
         )
-    except (FileNotFoundError, ValueError) as exc:
+    except (FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"grade: {exc}", file=sys.stderr)
         return 2
     args.out.parent.mkdir(parents=True, exist_ok=True)

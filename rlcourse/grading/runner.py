@@ -371,7 +371,8 @@ def grade_submission(
                     for name in cell.defines:
                         cell_outcomes[name] = (outcome, cell)
         except Exception as exc:  # noqa: BLE001 - grading infrastructure failure for this row
-            grade.notes.append(f"grader error while running the notebook: {exc!r}")
+            run.broken = f"grader error while running the notebook: {exc}"[:500]
+            grade.notes.append(run.broken)
         finally:
             session.stop()
         grade.timing = {k: round(v, 3) for k, v in run.timing.items()}

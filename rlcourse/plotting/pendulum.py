@@ -16,12 +16,14 @@ import numpy as np
 from matplotlib.animation import FuncAnimation
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, MultipleLocator
 
 from rlcourse.envs.pendulum_model import DISCRETE_TORQUES
 
 __all__ = [
     "PendulumSignals",
     "pendulum_signals",
+    "continuous_angle",
     "plot_swing_up",
     "plot_filmstrip",
     "swing_up_animation",
@@ -90,16 +92,14 @@ def _as_dict(trajectories: Any) -> dict[str, Any]:
     return {"": trajectories}
 
 
-def _break_wraps(theta: np.ndarray) -> np.ndarray:
-    """θ with NaN where it wraps from −π to π, so the line is not drawn across the plot."""
-    theta = theta.astype(float).copy()
-    jumps = np.flatnonzero(np.abs(np.diff(theta)) > np.pi) + 1
-    return np.insert(theta, jumps, np.nan)
+def continuous_angle(theta: np.ndarray) -> np.ndarray:
+    """θ without the jumps of wrapping, shifted by a multiple of 2π so that it ends in [−π, π).
 
-
-def _break_wraps_t(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    jumps = np.flatnonzero(np.abs(np.diff(theta)) > np.pi) + 1
-    return np.insert(t.astype(float), jumps, np.nan)
+    A pendulum that ends upright ends at 0; one that swung over the top on the way starts at
+    ±3π instead of ±π, which shows the full turn instead of hiding it in a jump.
+    """
+    theta = np.unwrap(np.asarray(theta, dtype=float))
+    return theta - 2 * np.pi * np.round(theta[-1] / (2 * np.pi))
 
 
 def plot_swing_up(
@@ -122,16 +122,15 @@ def plot_swing_up(
     )
     for label, trajectory in _as_dict(trajectories).items():
         s = pendulum_signals(trajectory, dt)
-        (line,) = ax_theta.plot(
-            _break_wraps_t(s.t, s.theta), _break_wraps(s.theta), label=label or None
-        )
+        (line,) = ax_theta.plot(s.t, continuous_angle(s.theta), label=label or None)
         ax_rate.plot(s.t, s.theta_dot, color=line.get_color(), label=label or None)
         # the torque is held over each step: draw it as a staircase
         edges = dt * np.arange(len(s.torque) + 1)
-        ax_torque.stairs(s.torque, edges, color=line.get_color(), baseline=None)
+        ax_torque.stairs(s.torque, edges, color=line.get_color(), baseline=None, lw=1.0)
     ax_theta.axhline(0.0, color="0.5", lw=0.8, ls="--")
-    ax_theta.set_yticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi], ["−π", "−π/2", "0", "π/2", "π"])
-    ax_theta.set_ylabel("angle θ (rad)\n0 = upright, ±π = hanging")
+    ax_theta.yaxis.set_major_locator(MultipleLocator(np.pi / 2))
+    ax_theta.yaxis.set_major_formatter(FuncFormatter(_pi_label))
+    ax_theta.set_ylabel("angle θ (rad, unwrapped)\n0 = upright, ±π = hanging")
     ax_rate.set_ylabel("angular velocity θ̇ (rad/s)")
     ax_torque.set_ylabel("torque τ (N·m)")
     ax_torque.set_ylim(-2.3, 2.3)
@@ -142,6 +141,19 @@ def plot_swing_up(
         ax_theta.legend(loc="upper right", fontsize="small")
     fig.suptitle(title)
     return fig
+
+
+def _pi_label(value: float, _position: int) -> str:
+    """Tick label for a multiple of π/2: "0", "π/2", "−π", "3π/2", ..."""
+    halves = int(round(value / (np.pi / 2)))
+    if halves == 0:
+        return "0"
+    sign = "−" if halves < 0 else ""
+    halves = abs(halves)
+    if halves % 2 == 0:
+        whole = halves // 2
+        return f"{sign}{'' if whole == 1 else whole}π"
+    return f"{sign}{'' if halves == 1 else halves}π/2"
 
 
 def _draw_pose(ax: Axes, theta: float, length: float = 1.0) -> None:
