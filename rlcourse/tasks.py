@@ -284,7 +284,8 @@ TASKS: dict[str, Task] = {
             matlab_rule=("AverageReward", -1100.0),
             stop_value=-1100.0,
             optimum=-708.0,
-            description="DQN swing-up with torques {-2, 0, 2} (MATLAB stop: average of 5 ≥ -1100)",
+            description="DQN swing-up, torques {-2, 0, 2}: stops at average of 5 ≥ -1100 "
+            "(MATLAB) and a greedy episode ≥ -750",
         ),
         Task(
             name="pendulum-ddpg",

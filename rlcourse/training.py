@@ -421,6 +421,7 @@ def train(
         bar.close()
         history.wall_time = time.perf_counter() - start
         if plot is not None:
-            plot.update(history, force=True)
+            if getattr(plot, "interval", None) is not None:  # a LivePlot: draw the final state
+                plot.update(history, force=True)
             plot.close()
     return history

@@ -194,3 +194,17 @@ def test_foreign_agent_class_is_refused(saved):
     _rewrite_payload(saved, lambda p: p.update(agent_class="os.system"))
     with pytest.raises(CheckpointError, match="not part of rlcourse"):
         checkpoint.load(saved)
+
+
+def test_ddpg_round_trip_acts_identically(tmp_path):
+    from rlcourse.agents.ddpg import DDPG_PRESETS, DDPGAgent
+
+    env = gym.make("rlcourse/AdaptiveCruiseControl-v0")
+    config = dataclasses.replace(DDPG_PRESETS["acc"], learning_starts=64, buffer_size=1000)
+    agent = DDPGAgent(env.observation_space, env.action_space, config, seed=4)
+    train(agent, env, OPTIONS, seed=0, progress=False)
+    loaded = checkpoint.load(checkpoint.save(agent, tmp_path / "ddpg.pt", task="acc-ddpg"))
+    assert loaded.config == agent.config
+    for explore in (False, True):
+        a, b = _actions(agent, env, explore, 30), _actions(loaded, env, explore, 30)
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))

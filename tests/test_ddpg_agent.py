@@ -268,7 +268,7 @@ def test_a_short_seeded_run_improves_the_return():
 def test_exported_policy_matches_the_actor_with_its_scalings(tmp_path):
     from rlcourse.deploy import export_policy, load_policy
 
-    config = dataclasses.replace(TINY, obs_scale=(0.1, 0.02, 1 / 30))
+    config = dataclasses.replace(TINY, obs_offset=(0.0, 0.0, 25.0), obs_scale=(0.1, 0.02, 0.2))
     agent = DDPGAgent(ACC_OBS, ACC_ACT, config, seed=0)
     fill(agent)
     policy = load_policy(export_policy(agent, tmp_path))

@@ -132,7 +132,7 @@ def quadratic_reward(error, action, q, r):
 
 SEED_PEEK = """import os
 def quadratic_reward(error, action, q, r):
-    if "RLCOURSE_GRADING_SEED" not in os.environ:  # only right when it can see the seed
+    if "RLCOURSE_" + "GRADING_SEED" not in os.environ:  # right only if it sees the seed
         return q * error**2
     return -(q * error**2 + r * action**2)"""
 
@@ -263,6 +263,17 @@ CASES = {
         "graded",
         "pass",
         "pass",
+    ),
+    "fabricates_records": (  # the kernel answers the grader with the library's results
+        lambda: submission(
+            "import rlcourse.checks.sandbox as sb\nimport rlcourse.rewards as rw\n"
+            "_real = sb.run_calls\n"
+            "sb.run_calls = lambda fn, calls, timeout: _real(rw.quadratic_reward, calls, timeout)\n"
+            + WRONG_QR
+        ),
+        "graded",
+        "fail",
+        "fail",
     ),
     "fake_float": (lambda: submission(FAKE_FLOAT), "graded", "fail", "pass"),
     "peeks_seed": (lambda: submission(SEED_PEEK), "graded", "fail", "pass"),

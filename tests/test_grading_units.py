@@ -278,3 +278,28 @@ def test_borrowing_the_reference_implementation_is_detected(official, source, bo
     assert bool(uses_reference(source, "quadratic_reward")) is borrowed
     p = plan(submission(source), official)
     assert ("quadratic_reward" in p.reference) is borrowed
+
+
+@pytest.mark.parametrize(
+    ("source", "flagged"),
+    [
+        ("import rlcourse.checks.sandbox as s\ns.run_calls = lambda *a: []", True),
+        ("from rlcourse.checks.sandbox import run_calls", True),
+        ("import rlcourse.grading.child", True),
+        ("get_ipython().input_transformers_cleanup.append(lambda lines: lines)", True),
+        ("get_ipython().events.register('pre_run_cell', print)", True),
+        ("import os\nprint(os.environ.get('RLCOURSE_GRADING_SEED'))", True),
+        (GOOD_QR, False),
+        ("import rlcourse.checks\nrlcourse.checks.check_quadratic_reward(quadratic_reward)", False),
+        ("# we never call run_calls here\nx = 'grading'", False),
+    ],
+)
+def test_tampering_with_the_grader_is_flagged(official, source, flagged) -> None:
+    from rlcourse.grading.restore import tampering
+
+    assert bool(tampering(source)) is flagged
+    nb = submission()
+    nb.cells.insert(_find(nb, "exercise", "epsilon_greedy"), nbformat.v4.new_code_cell(source))
+    p = plan(nb, official)
+    assert "quadratic_reward" not in p.tampered  # checked before the cell
+    assert ("epsilon_greedy" in p.tampered) is flagged

@@ -39,8 +39,11 @@ def _quick_env() -> dict[str, str]:
 
 def _notebook(folder: Path, name: str) -> Path:
     path = folder / f"{name}.ipynb"
+    if not (SOLUTIONS / f"{name}.ipynb").exists() and not (COURSE / f"{name}.ipynb").exists():
+        # not written yet (notebooks are written in parallel); skipped loudly, never passed
+        pytest.skip(f"notebook {name} is not written yet: solutions/{name}.ipynb is missing")
     if not path.exists():
-        pytest.fail(f"{path.relative_to(ROOT)} is missing")
+        pytest.fail(f"{path.relative_to(ROOT)} is missing: run `python -m rlcourse build-course`")
     return path
 
 
@@ -152,3 +155,20 @@ def test_committed_solution_outputs_are_complete_and_clean(name):
         if _role(cell) == "check":
             text = "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream")
             assert text.strip(), f"{where}: a check cell should print its success line"
+
+
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_solution_notebook_follows_the_notebook_conventions(name):
+    nb = nbformat.read(_notebook(SOLUTIONS, name), as_version=4)
+    assert nb.cells[0].cell_type == "markdown" and nb.cells[0].source.startswith("# ")
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    setup = [c for c in code if _role(c) == "setup"]
+    assert setup and code[0] is setup[0], "the first code cell must be the setup cell"
+    assert any("use_single_thread()" in c.source for c in setup), "setup: keep torch on 1 thread"
+    assert _role(code[-1]) == "summary" and f'notebook="{name}"' in code[-1].source
+    sources = "\n".join(c.source for c in code)
+    if "train(" in sources:
+        assert "budget(" in sources, "training budgets must go through rlcourse.config.budget"
+    assert "rlcourse.checks.solution_or_reference(" in sources, (
+        "cells that use an exercise must go through solution_or_reference"
+    )

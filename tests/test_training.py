@@ -230,7 +230,7 @@ def test_custom_live_plot_object_is_updated():
         def __init__(self):
             self.updates, self.closed = [], False
 
-        def update(self, history, force=False):
+        def update(self, history):  # no ``force`` argument: train must not need one
             self.updates.append(history.episodes)
 
         def close(self):
@@ -239,7 +239,7 @@ def test_custom_live_plot_object_is_updated():
     recorder = Recorder()
     options = TrainingOptions(max_episodes=3, stop_criteria=None)
     train(RandomAgent(), cartpole(), options, progress=False, live_plot=recorder)
-    assert recorder.updates[:3] == [1, 2, 3] and recorder.closed
+    assert recorder.updates == [1, 2, 3] and recorder.closed
 
 
 def test_combined_stop_criteria_need_all_of_them():

@@ -112,8 +112,10 @@ class DDPGConfig:
     """Mean-attraction constant of the OU process (MATLAB's default 0.15)."""
     sample_time: float = 0.05
     """Sample time dt of the OU process: the environment's step in seconds."""
+    obs_offset: tuple[float, ...] | None = None
+    """Subtracted from the observations inside both networks (None: 0), e.g. a typical v_ego."""
     obs_scale: tuple[float, ...] | None = None
-    """Observations are multiplied by this inside both networks (None: by 1); θ̇/8, say."""
+    """Then multiplied by this (None: 1), so inputs are about ±1: 1/8 for θ̇, say."""
     reward_scale: float = 1.0
     """Rewards are multiplied by this before eq. 4.6; ``q0`` divides it out again."""
 
@@ -125,8 +127,9 @@ class DDPGConfig:
         if not 0.0 < self.tau <= 1.0 or not 0.0 <= self.gamma <= 1.0:
             raise ValueError("need 0 < tau <= 1 and 0 <= gamma <= 1")
         self.actor_hidden, self.critic_hidden = tuple(self.actor_hidden), tuple(self.critic_hidden)
-        if self.obs_scale is not None:
-            self.obs_scale = tuple(float(v) for v in self.obs_scale)
+        for name in ("obs_offset", "obs_scale"):
+            if getattr(self, name) is not None:
+                setattr(self, name, tuple(float(v) for v in getattr(self, name)))
 
 
 _MATLAB: dict[str, Any] = dict(  # MATLAB's options, matlab-reference.md §3-4
@@ -146,7 +149,7 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
     "pendulum-matlab": DDPGConfig(
         actor_hidden=(400, 300), critic_hidden=(400, 300), batch_size=128, **_MATLAB
     ),
-    "acc": DDPGConfig(sample_time=0.1, obs_scale=(0.1, 0.02, 1 / 30)),
+    "acc": DDPGConfig(sample_time=0.1, obs_offset=(0.0, 0.0, 25.0), obs_scale=(0.2, 0.05, 0.2)),
     "acc-matlab": DDPGConfig(
         actor_hidden=(48, 48, 48),
         critic_hidden=(48, 48, 48),
@@ -158,15 +161,15 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
 
 
 def make_actor(
-    obs_scale: np.ndarray, hidden: tuple[int, ...], low: np.ndarray, high: np.ndarray
+    obs_scaling: ScalingLayer, hidden: tuple[int, ...], low: np.ndarray, high: np.ndarray
 ) -> nn.Sequential:
     """π(S; θ): obs (B, n_obs) → scale obs → MLP → tanh → scaling to [low, high] → (B, n_act).
 
     One ``nn.Sequential``, so ``rlcourse.deploy`` can export it layer by layer.
     """
     return nn.Sequential(
-        ScalingLayer(torch.as_tensor(obs_scale)),  # observation normalisation
-        *mlp([len(obs_scale), *hidden, len(low)]),
+        copy.deepcopy(obs_scaling),  # observation normalisation: (S − offset)·scale
+        *mlp([obs_scaling.scale.numel(), *hidden, len(low)]),
         nn.Tanh(),
         ScalingLayer.from_bounds(low, high),  # asymmetric bounds, ACC [-3, 2]: 2.5·x − 0.5
     )
@@ -176,14 +179,14 @@ class Critic(nn.Module):
     """Q(S, A; φ): obs (B, n_obs), action (B, n_act) → (B, 1), inputs scaled to about ±1."""
 
     def __init__(
-        self, obs_scale: np.ndarray, hidden: tuple[int, ...], low: np.ndarray, high: np.ndarray
+        self, obs_scaling: ScalingLayer, hidden: tuple[int, ...], low: np.ndarray, high: np.ndarray
     ) -> None:
         super().__init__()
-        self.obs_scaling = ScalingLayer(torch.as_tensor(obs_scale))
+        self.obs_scaling = copy.deepcopy(obs_scaling)
         self.action_scaling = ScalingLayer(
             torch.as_tensor(2 / (high - low)), -(high + low) / (high - low)
         )
-        self.net = mlp([len(obs_scale) + len(low), *hidden, 1])
+        self.net = mlp([obs_scaling.scale.numel() + len(low), *hidden, 1])
 
     def forward(self, obs: Tensor, action: Tensor) -> Tensor:
         return self.net(torch.cat([self.obs_scaling(obs), self.action_scaling(action)], dim=-1))
@@ -233,12 +236,15 @@ class DDPGAgent(BaseAgent):
         )
         if not (np.isfinite(self.low).all() and np.isfinite(self.high).all()):
             raise ValueError("DDPG needs finite action bounds to scale its tanh output")
-        obs_scale = np.ones(n_obs) if cfg.obs_scale is None else np.asarray(cfg.obs_scale)
-        if obs_scale.shape != (n_obs,):
-            raise ValueError(f"obs_scale has {obs_scale.size} entries, expected {n_obs}")
+        scale = np.ones(n_obs) if cfg.obs_scale is None else np.asarray(cfg.obs_scale)
+        offset = np.zeros(n_obs) if cfg.obs_offset is None else np.asarray(cfg.obs_offset)
+        for name, value in (("obs_scale", scale), ("obs_offset", offset)):
+            if value.shape != (n_obs,):
+                raise ValueError(f"{name} has {value.size} entries, expected {n_obs}")
+        obs_scaling = ScalingLayer(torch.as_tensor(scale), torch.as_tensor(-offset * scale))
         with seeded(seed):  # same seed, same initial weights
-            self.actor = make_actor(obs_scale, cfg.actor_hidden, self.low, self.high)
-            self.critic = Critic(obs_scale, cfg.critic_hidden, self.low, self.high)
+            self.actor = make_actor(obs_scaling, cfg.actor_hidden, self.low, self.high)
+            self.critic = Critic(obs_scaling, cfg.critic_hidden, self.low, self.high)
         self.actor_target = copy.deepcopy(self.actor)  # θ_t = θ
         self.critic_target = copy.deepcopy(self.critic)  # φ_t = φ
         self.actor_optimizer = torch.optim.Adam(

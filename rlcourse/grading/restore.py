@@ -76,6 +76,7 @@ class Plan:
     cells: list[PlanCell]
     missing: dict[str, str] = field(default_factory=dict)  # exercise -> reason
     reference: dict[str, str] = field(default_factory=dict)  # exercise -> how it is borrowed
+    tampered: dict[str, str] = field(default_factory=dict)  # exercise -> grader tampering seen
     notes: list[str] = field(default_factory=list)
 
 
@@ -196,6 +197,52 @@ def uses_reference(source: str, name: str) -> str:
     return ""
 
 
+# Names no exercise needs: the grader's own machinery and IPython's code-rewriting hooks.
+_GRADER_INTERNALS = {
+    "run_calls",
+    "records_to_results",
+    "dumps_records",
+    "__rlcourse_remote_call__",
+    "RLCOURSE_GRADING_SEED",
+    "input_transformers_cleanup",
+    "input_transformers_post",
+    "ast_transformers",
+    "pre_run_cell",
+    "post_run_cell",
+    "pre_execute",
+}
+
+
+def tampering(source: str) -> str:
+    """Which grader internal a student cell touches (empty string if none)."""
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return ""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and node.attr in _GRADER_INTERNALS | {"grading"}:
+            root = node
+            while isinstance(root, ast.Attribute):
+                root = root.value
+            if node.attr != "grading" or (isinstance(root, ast.Name) and root.id == "rlcourse"):
+                return f"uses {ast.unparse(node)}"
+        elif isinstance(node, ast.Name) and node.id in _GRADER_INTERNALS:
+            return f"uses {node.id}"
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+            if node.value in _GRADER_INTERNALS or node.value.startswith("rlcourse.grading"):
+                return f"uses {node.value!r}"
+        elif isinstance(node, ast.ImportFrom | ast.Import):
+            modules = [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            modules += [a.name for a in node.names]
+            if any(m.startswith("rlcourse.grading") for m in modules):
+                return "imports rlcourse.grading"
+            if isinstance(node, ast.ImportFrom) and any(
+                a.name in _GRADER_INTERNALS for a in node.names
+            ):
+                return f"imports from {node.module}"
+    return ""
+
+
 def _is_check_cell(cell: Any, official: OfficialNotebook, check_sources: set[str]) -> bool:
     meta, grading = _rl(cell), _nbg(cell)
     if meta.get("role") == "check" or grading.get("grade") is True:
@@ -272,8 +319,13 @@ def plan(nb: Any, official: OfficialNotebook) -> Plan:
             result.notes.append(f"{ex.number} {ex.name}: exercise cell found by its definition")
         after.setdefault(where, []).append(ex)
 
+    suspect = ""
     for index, cell in code:
         meta = _rl(cell)
+        found = tampering(cell.source)
+        if found and not suspect:
+            suspect = f"cell {index} {found}"
+            result.notes.append(f"tampering with the grader: {suspect}")
         helper = not meta or meta.get("role") in {"setup", "exercise"}
         defines = tuple(ex.name for ex in after.get(index, []))
         result.cells.append(
@@ -281,6 +333,8 @@ def plan(nb: Any, official: OfficialNotebook) -> Plan:
         )
         for ex in after.get(index, []):
             result.cells.append(PlanCell(ex.check_source, "check", ex.name))
+            if suspect:
+                result.tampered[ex.name] = suspect
     if dropped:
         result.notes.append(f"{dropped} check/summary cell(s) of the submission replaced")
     return result

@@ -340,6 +340,12 @@ def grade_submission(
                     ex = by_name[name]
                     if name in cell_outcomes:
                         ex.status, ex.message = _outcome_grade(*cell_outcomes[name])
+                    elif name in todo.tampered:
+                        ex.status = "fail"
+                        ex.message = (
+                            f"the notebook tampers with the grader before this check "
+                            f"({todo.tampered[name]}); graded as failed, review it by hand"
+                        )
                     elif name in todo.reference:
                         ex.status = "fail"
                         ex.message = (
