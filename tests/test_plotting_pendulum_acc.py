@@ -95,6 +95,18 @@ def test_continuous_angle_keeps_a_full_turn_visible():
     assert -np.pi - 1e-9 <= unwrapped[-1] <= np.pi
 
 
+def test_swing_up_stats_describe_a_balanced_pendulum():
+    env = gym.make("rlcourse/PendulumSwingUp-v0")
+    run = simulate(EnergyLQRController(), env, seed=0)
+    stats = pendulum_plots.swing_up_stats(run)
+    assert 3.0 < stats["time_to_upright"] < 8.0  # a few pumps, then caught
+    assert stats["max_abs_angle"] < 0.01 and stats["mean_abs_torque"] < 0.05  # LQR holds it
+    hanging = simulate(SimpleNamespace(act=lambda obs, explore=False: np.zeros(1)), env, seed=0)
+    assert np.isnan(pendulum_plots.swing_up_stats(hanging)["time_to_upright"])
+    with pytest.raises(ValueError, match="settled_after"):
+        pendulum_plots.swing_up_stats(run, settled_after=30.0)
+
+
 def test_filmstrip_draws_one_labelled_pose_per_time(swing_up):
     fig = pendulum_plots.plot_filmstrip(swing_up, times=[0.0, 1.0, 2.0])
     assert len(fig.axes) == 3

@@ -145,11 +145,26 @@ _MATLAB: dict[str, Any] = dict(  # MATLAB's options, matlab-reference.md §3-4
     noise_std_decay=1e-5,
 )
 DDPG_PRESETS: dict[str, DDPGConfig] = {
-    "pendulum": DDPGConfig(obs_scale=(1.0, 1.0, 1 / 8)),
+    "pendulum": DDPGConfig(
+        actor_hidden=(128, 128),
+        critic_hidden=(128, 128),
+        gradient_steps=2,
+        noise_std=0.3,
+        noise_std_decay=1e-4,
+        noise_std_min=0.05,
+        obs_scale=(1.0, 1.0, 1 / 8),
+    ),
     "pendulum-matlab": DDPGConfig(
         actor_hidden=(400, 300), critic_hidden=(400, 300), batch_size=128, **_MATLAB
     ),
-    "acc": DDPGConfig(sample_time=0.1, obs_offset=(0.0, 0.0, 25.0), obs_scale=(0.2, 0.05, 0.2)),
+    "acc": DDPGConfig(
+        noise_std=0.3,
+        noise_std_decay=1e-4,
+        noise_std_min=0.05,
+        sample_time=0.1,
+        obs_offset=(0.0, 0.0, 25.0),
+        obs_scale=(0.2, 0.05, 0.2),
+    ),
     "acc-matlab": DDPGConfig(
         actor_hidden=(48, 48, 48),
         critic_hidden=(48, 48, 48),

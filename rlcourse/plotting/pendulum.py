@@ -24,6 +24,7 @@ __all__ = [
     "PendulumSignals",
     "pendulum_signals",
     "continuous_angle",
+    "swing_up_stats",
     "plot_swing_up",
     "plot_filmstrip",
     "swing_up_animation",
@@ -84,6 +85,32 @@ def pendulum_signals(trajectory: Any, dt: float = DT) -> PendulumSignals:
     if len(obs) == len(torque):  # observations after each step only: time starts at dt
         t = t + dt
     return PendulumSignals(t=t, theta=theta, theta_dot=obs[:, 2], torque=torque)
+
+
+def swing_up_stats(
+    trajectory: Any, dt: float = DT, tolerance: float = 0.1, settled_after: float = 8.0
+) -> dict[str, float]:
+    """A few numbers that describe a swing-up, for printing beside its plot.
+
+    Returns:
+        ``time_to_upright`` (s, first time |θ| < ``tolerance`` rad; NaN if never),
+        ``mean_angle`` (rad, mean θ after ``settled_after`` s), ``max_abs_angle`` (rad, after
+        ``settled_after`` s), ``torque_switches`` (changes of torque after ``settled_after``
+        s) and ``mean_abs_torque`` (N·m, after ``settled_after`` s).
+    """
+    s = pendulum_signals(trajectory, dt)
+    up = np.flatnonzero(np.abs(s.theta) < tolerance)
+    late = s.t > settled_after
+    late_torque = s.torque[s.t[: len(s.torque)] >= settled_after]
+    if not late.any() or late_torque.size == 0:
+        raise ValueError(f"the trajectory ends before settled_after = {settled_after} s")
+    return {
+        "time_to_upright": float(s.t[up[0]]) if up.size else float("nan"),
+        "mean_angle": float(np.mean(s.theta[late])),
+        "max_abs_angle": float(np.max(np.abs(s.theta[late]))),
+        "torque_switches": int(np.sum(np.diff(late_torque) != 0)),
+        "mean_abs_torque": float(np.mean(np.abs(late_torque))),
+    }
 
 
 def _as_dict(trajectories: Any) -> dict[str, Any]:
