@@ -17,6 +17,7 @@ Run: ``python -m benchmarks.optimum_acc``.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
 from dataclasses import dataclass
@@ -26,7 +27,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 import rlcourse  # noqa: F401  (registers the environments)
-from benchmarks.common import ACC_STARTS, update_optimum_file
+from benchmarks.common import ACC_STARTS, OPTIMUM_FILE, update_optimum_file
 from rlcourse.baselines import AccPIController
 from rlcourse.envs.acc import discrete_car
 from rlcourse.training import simulate
@@ -266,15 +267,48 @@ def optimise_start(
     }
 
 
+def refine_start(
+    x0_lead: float, u: np.ndarray, widths: tuple[float, ...] = (0.3, 0.0, 0.6, 0.0, 0.1, 0.0)
+) -> dict:
+    """More polishing rounds from a stored sequence, widening the bonus set in turn."""
+    problem = AccProblem.build(x0_lead)
+    u = np.clip(np.asarray(u, dtype=np.float64), A_MIN, A_MAX)
+    value = problem.exact_return(u)
+    for widen in widths:
+        u, value = polish(problem, u, widen)
+    env = gym.make("rlcourse/AdaptiveCruiseControl-v0")
+    trajectory = simulate(SequencePolicy(u), env, options={"x0_lead": x0_lead})
+    return {
+        "x0_lead": x0_lead,
+        "return": trajectory.total_reward,
+        "return_model": value,
+        "steps": len(trajectory),
+        "actions": [float(a) for a in np.ravel(trajectory.actions)],
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="ACC optimum by trajectory optimisation")
     parser.add_argument("--hops", type=int, default=2, help="restarts around the best")
     parser.add_argument("--starts", type=float, nargs="+", default=list(ACC_STARTS))
+    parser.add_argument(
+        "--refine",
+        action="store_true",
+        help="start from the sequences stored in results/optimum.json and polish them further",
+    )
     args = parser.parse_args(argv)
     start = time.perf_counter()
     results = []
+    stored = {}
+    if args.refine and OPTIMUM_FILE.exists():
+        acc = json.loads(OPTIMUM_FILE.read_text()).get("acc", {})
+        stored = {r["x0_lead"]: r for r in acc.get("starts", [])}
     for x0 in args.starts:
-        result = optimise_start(x0, hops=args.hops)
+        if x0 in stored:
+            refined = refine_start(x0, np.array(stored[x0]["actions"]))
+            result = refined if refined["return"] > stored[x0]["return"] else dict(stored[x0])
+        else:
+            result = optimise_start(x0, hops=args.hops)
         pi = simulate(
             AccPIController(),
             gym.make("rlcourse/AdaptiveCruiseControl-v0"),
@@ -294,7 +328,11 @@ def main(argv: list[str] | None = None) -> int:
             "mean": mean,
             "starts": results,
             "seconds": time.perf_counter() - start,
-            "command": "python -m benchmarks.optimum_acc" + (" " + " ".join(argv or [])),
+            "command": (
+                "python -m benchmarks.optimum_acc && python -m benchmarks.optimum_acc --refine"
+                if args.refine
+                else "python -m benchmarks.optimum_acc"
+            ),
         },
     )
     print(

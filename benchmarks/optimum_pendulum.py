@@ -12,13 +12,14 @@ The optimised quantity is therefore
 
     u_t = clip(v_t − g(θ_t)·K·[θ_t, θ̇_t], −2, 2),   g(θ) = σ((0.2 − |θ|)/0.05),
 
-an open-loop sequence v plus the LQR feedback near upright. Along the optimised trajectory
-this *is* one action sequence (the plant is deterministic); the feedback only keeps the
-optimisation well conditioned and lets the real env reproduce the trajectory. The result is
-re-simulated with ``rlcourse/PendulumSwingUp-v0`` and that return is reported.
+an open-loop sequence v plus the LQR feedback near upright (the gate angle θ_g = 0.2 rad is
+varied in a continuation stage). Along the optimised trajectory this *is* one action
+sequence (the plant is deterministic); the feedback only keeps the optimisation well
+conditioned. The result is re-simulated with ``rlcourse/PendulumSwingUp-v0`` and that return
+is reported; replaying the recorded torques open loop in the env gives the same return.
 
-Initial guesses: the energy-shaping + LQR controller with several energy gains, each also
-perturbed. Run: ``python -m benchmarks.optimum_pendulum``.
+Initial guesses: the energy-shaping + LQR controller with several energy gains (slow pumping,
+k_E ≈ 0.2, leads to the best basin). Run: ``python -m benchmarks.optimum_pendulum``.
 """
 
 from __future__ import annotations

@@ -23,7 +23,9 @@ from rlcourse.exploration import ou_noise_step
 
 ACC_OBS = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
 ACC_ACT = gym.spaces.Box(-3.0, 2.0, (1,), np.float32)
-TINY = DDPGConfig(actor_hidden=(16,), critic_hidden=(16,), batch_size=8, learning_starts=10)
+TINY = DDPGConfig(
+    actor_hidden=(16,), critic_hidden=(16,), batch_size=8, learning_starts=10, gradient_steps=1
+)
 
 
 class PointMass(gym.Env):

@@ -345,7 +345,7 @@ def _grade_class(tmp_path_factory, course_dir: Path, names, jobs: str):
     root = tmp_path_factory.mktemp("class")
     expected = build_class(root, names)
     out = root.parent / f"{root.name}-out" / "grades.csv"
-    result = grade(root, course_dir, out, "--jobs", jobs)
+    result = grade(root, course_dir, out, "--jobs", jobs, "--feedback", str(out.parent / "fb"))
     return expected, result, out
 
 
@@ -401,6 +401,14 @@ def test_reasons_and_details_explain_each_failure(graded) -> None:
     qr = next(e for e in wrong["exercises"] if e["name"] == "quadratic_reward")
     assert qr["status"] == "fail" and "expected" in qr["message"].lower()
     assert "1.2 quadratic_reward" in result.stdout and "%" in result.stdout  # summary
+
+
+def test_feedback_file_per_student(graded) -> None:
+    _, _, out = graded
+    text = (out.parent / "fb" / "wrong_each.md").read_text(encoding="utf-8")
+    assert "## 01_concepts: 0 / 5 points" in text and "### 1.4 epsilon_greedy: fail" in text
+    assert "Exercise 1.4 epsilon_greedy" in text  # the check's own message
+    assert not (out.parent / "fb" / "notes.txt.md").exists()
 
 
 def test_stray_files_get_their_own_rows(graded) -> None:

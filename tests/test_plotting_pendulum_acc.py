@@ -101,6 +101,7 @@ def test_swing_up_stats_describe_a_balanced_pendulum():
     stats = pendulum_plots.swing_up_stats(run)
     assert 3.0 < stats["time_to_upright"] < 8.0  # a few pumps, then caught
     assert stats["max_abs_angle"] < 0.01 and stats["mean_abs_torque"] < 0.05  # LQR holds it
+    assert stats["torque_jumps"] == 0  # ... smoothly, without chattering
     hanging = simulate(SimpleNamespace(act=lambda obs, explore=False: np.zeros(1)), env, seed=0)
     assert np.isnan(pendulum_plots.swing_up_stats(hanging)["time_to_upright"])
     with pytest.raises(ValueError, match="settled_after"):

@@ -74,7 +74,7 @@ def actor_loss(actor: nn.Module, critic: nn.Module, obs: Tensor) -> Tensor:
 
 @dataclass
 class DDPGConfig:
-    """DDPG hyperparameters. Defaults are the fast swing-up settings (preset "pendulum")."""
+    """DDPG hyperparameters: small fast defaults; ``DDPG_PRESETS`` holds the tuned ones."""
 
     actor_hidden: tuple[int, ...] = (64, 64)
     """Widths of the actor's hidden ReLU layers (MATLAB swing-up: 400, 300)."""
@@ -163,7 +163,7 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
         noise_std_min=0.05,
         sample_time=0.1,
         obs_offset=(0.0, 0.0, 25.0),
-        obs_scale=(0.2, 0.05, 0.2),
+        obs_scale=(0.2, 0.01, 0.2),
     ),
     "acc-matlab": DDPGConfig(
         actor_hidden=(48, 48, 48),

@@ -63,6 +63,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=Settings.memory_mb,
         help="memory limit per kernel in MiB, 0 = none (default %(default)s)",
     )
+    parser.add_argument(
+        "--feedback", type=Path, default=None, help="also write FEEDBACK/<student>.md to send back"
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -222,6 +225,8 @@ def run(args: argparse.Namespace) -> int:
     gradebook.write_csv(args.out, rows, course)
     details = gradebook.details_path(args.out)
     gradebook.write_details(details, rows, meta)
+    if args.feedback is not None:
+        gradebook.write_feedback(args.feedback, rows)
     print(gradebook.summary(rows, course))
     print(f"wrote {args.out} and {details} in {meta['wall_seconds']:.1f} s (seed {meta['seed']})")
     if meta["trusted_files_changed"]:

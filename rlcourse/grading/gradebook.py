@@ -19,7 +19,7 @@ from typing import Any
 from rlcourse.grading.restore import OfficialNotebook
 from rlcourse.grading.runner import STATUSES, SubmissionGrade
 
-__all__ = ["columns", "details_path", "summary", "write_csv", "write_details"]
+__all__ = ["columns", "details_path", "summary", "write_csv", "write_details", "write_feedback"]
 
 
 def _fmt(points: float) -> str:
@@ -108,3 +108,30 @@ def summary(rows: Iterable[SubmissionGrade], course: dict[str, OfficialNotebook]
         f"{graded} notebook(s) graded, {invalid} could not be graded, {stray} stray file(s)"
     )
     return "\n".join(lines)
+
+
+def write_feedback(folder: str | Path, rows: Sequence[SubmissionGrade]) -> list[Path]:
+    """One Markdown file per student (``folder/<student>.md``) with every message, to send back."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    by_student: dict[str, list[SubmissionGrade]] = {}
+    for row in rows:
+        if row.student and row.status != "stray":
+            by_student.setdefault(row.student, []).append(row)
+    written = []
+    for student, mine in sorted(by_student.items()):
+        lines = [f"# Feedback for {student}", ""]
+        for row in mine:
+            lines += [f"## {row.notebook}: {_fmt(row.points)} / {_fmt(row.max_points)} points", ""]
+            if row.status != "graded":
+                lines += [f"Not graded: {row.error}", ""]
+                continue
+            for ex in row.exercises:
+                lines.append(f"### {ex.number} {ex.name}: {ex.status}")
+                if ex.message:
+                    lines += ["", "```", ex.message.strip(), "```"]
+                lines.append("")
+        path = folder / f"{Path(student).name}.md"
+        path.write_text("\n".join(lines), encoding="utf-8")
+        written.append(path)
+    return written

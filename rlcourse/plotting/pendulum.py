@@ -95,8 +95,9 @@ def swing_up_stats(
     Returns:
         ``time_to_upright`` (s, first time |θ| < ``tolerance`` rad; NaN if never),
         ``mean_angle`` (rad, mean θ after ``settled_after`` s), ``max_abs_angle`` (rad, after
-        ``settled_after`` s), ``torque_switches`` (changes of torque after ``settled_after``
-        s) and ``mean_abs_torque`` (N·m, after ``settled_after`` s).
+        ``settled_after`` s), ``torque_jumps`` (changes of torque by more than 0.5 N·m from
+        one sample to the next after ``settled_after`` s: chattering) and
+        ``mean_abs_torque`` (N·m, after ``settled_after`` s).
     """
     s = pendulum_signals(trajectory, dt)
     up = np.flatnonzero(np.abs(s.theta) < tolerance)
@@ -106,9 +107,9 @@ def swing_up_stats(
         raise ValueError(f"the trajectory ends before settled_after = {settled_after} s")
     return {
         "time_to_upright": float(s.t[up[0]]) if up.size else float("nan"),
-        "mean_angle": float(np.mean(s.theta[late])),
+        "mean_angle": round(float(np.mean(s.theta[late])), 12) + 0.0,  # no "−0.000"
         "max_abs_angle": float(np.max(np.abs(s.theta[late]))),
-        "torque_switches": int(np.sum(np.diff(late_torque) != 0)),
+        "torque_jumps": int(np.sum(np.abs(np.diff(late_torque)) > 0.5)),
         "mean_abs_torque": float(np.mean(np.abs(late_torque))),
     }
 
