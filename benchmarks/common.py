@@ -224,15 +224,21 @@ def results_table(
         return "n/a" if ref is None or math.isnan(value) else f"{value - ref:+.0f}"
 
     medians: dict[str, tuple[float | None, float | None, float | None, float]] = {}
+    totals: dict[str, tuple[float, float]] = {}  # median CPU and wall s of runs that missed
     for algo in algos:
         runs = [r for r in records if r.algo == algo]
         for r in sorted(runs, key=lambda r: r.seed):
-            missing = f"not met in {caps.get(algo, r.total_steps)}"
+            cap = caps.get(algo, r.total_steps)
             lines.append(
-                f"| {algo} | {r.seed} | {_fmt(r.stop_step, 'd', missing)} "
-                f"| {_fmt(r.stop_cpu, '.0f', missing)} "
-                f"| {_fmt(r.stop_time, '.0f', missing)} | {r.final_return:.1f} "
+                f"| {algo} | {r.seed} | {_fmt(r.stop_step, 'd', f'not met in {cap}')} "
+                f"| {_fmt(r.stop_cpu, '.0f', f'> {r.cpu_time:.0f}')} "
+                f"| {_fmt(r.stop_time, '.0f', f'> {r.wall_time:.0f}')} | {r.final_return:.1f} "
                 f"| {gap(r.final_return, optimum)} | {gap(r.final_return, classical)} |"
+            )
+        if any(r.stop_step is None for r in runs):
+            totals[algo] = (
+                float(statistics.median(r.cpu_time for r in runs)),
+                float(statistics.median(r.wall_time for r in runs)),
             )
         m_steps = _median([r.stop_step for r in runs])
         m_cpu = _median([r.stop_cpu for r in runs])
@@ -257,7 +263,8 @@ def results_table(
             steps, cpu, seconds, _ = medians[algo]
             lines.append(
                 f"| {reference_algo} / {algo} | {_ratio(ref_steps, steps, caps.get(algo))} "
-                f"| {_ratio(ref_cpu, cpu, None)} | {_ratio(ref_time, seconds, None)} |"
+                f"| {_ratio(ref_cpu, cpu, totals.get(algo, (None, None))[0])} "
+                f"| {_ratio(ref_time, seconds, totals.get(algo, (None, None))[1])} |"
             )
     refs = []
     if optimum is not None:
@@ -269,12 +276,14 @@ def results_table(
     return "\n".join(lines)
 
 
-def _ratio(ours: float | None, theirs: float | None, their_cap: int | None) -> str:
+def _ratio(ours: float | None, theirs: float | None, their_spent: float | None) -> str:
+    """ours/theirs; when SB3 never met the rule, an upper bound from what it spent."""
     if ours is None:
         return "rlcourse did not meet the rule"
     if theirs is None:
-        bound = f" (≤ {ours / their_cap:.2f}: SB3 not met within its cap)" if their_cap else ""
-        return "SB3 did not meet the rule" + bound
+        if their_spent:
+            return f"< {ours / their_spent:.2f} (SB3 did not meet the rule)"
+        return "SB3 did not meet the rule"
     return f"{ours / theirs:.2f}"
 
 

@@ -127,7 +127,21 @@ def test_solution_or_reference_falls_back_with_one_line(capsys):
     assert fn is checks.EXERCISES["decay_epsilon"].reference
     out = capsys.readouterr().out.strip().splitlines()
     assert out == [
-        "Exercise 2.1 decay_epsilon does not pass its check yet — using the reference "
+        "Exercise 2.1 decay_epsilon does not pass its check yet (goes below ε_min: the floor "
+        "max(…, ε_min) is missing) — using the reference implementation so the rest of this "
+        "notebook runs."
+    ]
+
+
+def test_solution_or_reference_says_a_stub_is_not_implemented_yet(capsys):
+    def decay_epsilon(epsilon, decay_rate, epsilon_min):
+        raise NotImplementedError("Exercise 2.1: write the ε decay here")
+
+    fn = checks.solution_or_reference("decay_epsilon", decay_epsilon)
+    assert fn is checks.EXERCISES["decay_epsilon"].reference
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out == [
+        "Exercise 2.1 decay_epsilon is not implemented yet — using the reference "
         "implementation so the rest of this notebook runs."
     ]
 

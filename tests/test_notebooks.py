@@ -39,9 +39,8 @@ def _quick_env() -> dict[str, str]:
 
 def _notebook(folder: Path, name: str) -> Path:
     path = folder / f"{name}.ipynb"
-    if not (SOLUTIONS / f"{name}.ipynb").exists() and not (COURSE / f"{name}.ipynb").exists():
-        # not written yet (notebooks are written in parallel); skipped loudly, never passed
-        pytest.skip(f"notebook {name} is not written yet: solutions/{name}.ipynb is missing")
+    if not (SOLUTIONS / f"{name}.ipynb").exists():
+        pytest.fail(f"solutions/{name}.ipynb is missing: all five notebooks are part of the course")
     if not path.exists():
         pytest.fail(f"{path.relative_to(ROOT)} is missing: run `python -m rlcourse build-course`")
     return path

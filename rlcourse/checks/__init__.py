@@ -70,12 +70,18 @@ def solution_or_reference(name: str, fn: Any) -> Callable[..., Any]:
     if name not in EXERCISES:
         raise KeyError(f"unknown exercise {name!r}; known: {', '.join(EXERCISES)}")
     info = EXERCISES[name]
-    status, _ = run_check(name, fn)
+    status, detail = run_check(name, fn)
     if status == "pass":
         return fn
+    if status == "not started":
+        state = "is not implemented yet"
+    else:
+        why = detail.split(": ", 1)[-1]
+        why = why if len(why) <= 70 else why[:69].rstrip() + "…"
+        state = f"does not pass its check yet ({why})"
     print(
-        f"Exercise {info.number} {name} does not pass its check yet — using the reference "
-        "implementation so the rest of this notebook runs."
+        f"Exercise {info.number} {name} {state} — using the reference implementation so the "
+        "rest of this notebook runs."
     )
     return info.reference
 

@@ -253,6 +253,11 @@ def _qr_variants(e: float, u: float, q: float, r: float) -> list[Variant]:
         Variant("uses |e| and |u| instead of e² and u²", -(q * abs(e) + r * abs(u))),
         Variant("subtracts the effort term's sign wrongly: −q·e² + r·u²", -q * e**2 + r * u**2),
         Variant("takes a square root of the cost", -math.sqrt(q * e**2 + r * u**2)),
+        Variant(
+            "squares the weights too: (q·e)² + (r·u)² instead of q·e² + r·u²",
+            -((q * e) ** 2 + (r * u) ** 2),
+            "only e and u are squared: r = −(q·e² + r·u²).",
+        ),
     ]
 
 
@@ -440,6 +445,11 @@ def check_epsilon_greedy(fn: Any) -> None:
         q = meta[i][1]
         best = sorted(np.flatnonzero(q == q.max()).tolist())
         symptom = "with ε = 0 did not choose the greedy action"
+        if len(wrong) >= 3 and len({actions[j] for j in wrong}) > 1:
+            symptom = (
+                f"with ε = 0 did not choose the greedy action in {len(wrong)} of "
+                f"{len(greedy_cases)} calls — does it explore when it should not (n < ε reversed?)"
+            )
         if all(actions[j] == int(np.argmin(meta[j][1])) for j in greedy_cases):
             symptom = "chooses the action with the LOWEST Q-value (argmin instead of argmax)"
         elif all(actions[j] == int(np.argmax(np.abs(meta[j][1]))) for j in greedy_cases[:10]):
@@ -454,29 +464,26 @@ def check_epsilon_greedy(fn: Any) -> None:
         )
 
     idx = {t: [i for i, x in enumerate(tags) if x == t] for t in set(tags)}
-    for tag, seed_i in (("uniform", 1), ("mid", 2)):
-        last = idx[tag][-1]
-        state = _rng_state(results[last].args, 2)
-        if state is None or same(state, to_plain(np.random.default_rng(seeds[seed_i]))):
-            c.fail(
-                "does not draw from the rng argument",
-                inputs=inputs(last),
-                note=f"after {len(idx[tag])} calls the generator passed in was untouched.",
-                hint="use the generator you are given (rng.random(), rng.integers(n)), not "
-                "np.random.* or the random module: then a seed reproduces the run.",
-            )
-    if [actions[i] for i in idx["twin0"]] != [actions[i] for i in idx["twin1"]]:
-        c.fail(
-            "is not reproducible: two generators with the same seed gave different actions",
-            inputs=inputs(idx["twin0"][0]),
-            hint="draw every random number from rng, never from np.random or random.",
-        )
+    def require_rng_use() -> None:
+        for tag, seed_i in (("uniform", 1), ("mid", 2)):
+            last = idx[tag][-1]
+            state = _rng_state(results[last].args, 2)
+            if state is None or same(state, to_plain(np.random.default_rng(seeds[seed_i]))):
+                c.fail(
+                    "does not draw from the rng argument",
+                    inputs=inputs(last),
+                    note=f"after {len(idx[tag])} calls the generator passed in was untouched.",
+                    hint="use the generator you are given (rng.random(), rng.integers(n)), not "
+                    "np.random.* or the random module: then a seed reproduces the run.",
+                )
 
     n_u = len(idx["uniform"])
     counts = np.bincount([actions[i] for i in idx["uniform"]], minlength=4)
     if not all(_freq_ok(int(k), n_u, 0.25) for k in counts):
         greedy = int(np.argmax(q_uniform))
         symptom = "with ε = 1 the actions are not uniformly random"
+        if counts[greedy] != n_u:
+            require_rng_use()  # e.g. a generator seeded inside the function
         if counts[greedy] == n_u:
             symptom = "with ε = 1 always picks the greedy action: it does not explore"
         elif counts[greedy] == 0:
@@ -495,6 +502,8 @@ def check_epsilon_greedy(fn: Any) -> None:
     p_best = 1 - eps_mid + eps_mid / 4
     k_best = sum(actions[i] == best for i in idx["mid"])
     if not _freq_ok(k_best, n_m, p_best):
+        if k_best != n_m:
+            require_rng_use()
         if _freq_ok(k_best, n_m, eps_mid + (1 - eps_mid) / 4):
             symptom = "explores with probability 1 − ε instead of ε (the test n < ε is reversed)"
         elif _freq_ok(k_best, n_m, 1 - eps_mid):
@@ -511,6 +520,14 @@ def check_epsilon_greedy(fn: Any) -> None:
             got=f"{k_best / n_m:.1%}",
             hint=hint,
         )
+    require_rng_use()
+    if [actions[i] for i in idx["twin0"]] != [actions[i] for i in idx["twin1"]]:
+        c.fail(
+            "is not reproducible: two generators with the same seed gave different actions",
+            inputs=inputs(idx["twin0"][0]),
+            hint="draw every random number from rng, never from np.random or random.",
+        )
+
     c.n_cases = len(results)
     c.passed(f"greedy, tie and {len(results) - 16} seeded random cases pass")
 
@@ -535,18 +552,19 @@ def _td_cases(rng: np.random.Generator, sarsa: bool) -> list[dict]:
         greedy_next = int(np.argmax(Q[s_next]))
         a = int(rng.choice([x for x in range(3) if x != greedy_next]))
         a_next = int(rng.choice([x for x in range(3) if x not in (a, greedy_next)]))
-        case = {
-            "Q": Q,
-            "s": s,
-            "a": a,
-            "r": round(float(rng.uniform(-2.0, 2.0)), 2),
-            "s_next": s_next,
-        }
+        future = 0.0 if terminated else float(Q[s_next, a_next] if sarsa else Q[s_next].max())
+        while True:  # the TD error must be clearly non-zero, or a no-op update would pass
+            r = round(float(rng.uniform(-2.0, 2.0)), 2)
+            alpha = round(float(rng.uniform(0.2, 0.6)), 2)
+            gamma = round(float(rng.uniform(0.8, 0.95)), 2)
+            if abs(r + gamma * future - Q[s, a]) > 0.25:
+                break
+        case = {"Q": Q, "s": s, "a": a, "r": r, "s_next": s_next}
         if sarsa:
             case["a_next"] = a_next
         case["terminated"] = terminated
-        case["alpha"] = round(float(rng.uniform(0.2, 0.6)), 2)
-        case["gamma"] = round(float(rng.uniform(0.8, 0.95)), 2)
+        case["alpha"] = alpha
+        case["gamma"] = gamma
         cases.append(case)
     return cases
 
@@ -572,6 +590,12 @@ def _td_variants(case: dict, sarsa: bool) -> list[Variant]:
             "does not bootstrap from a non-terminal next state (terminated is inverted?)",
             step(r + gamma * future * done),
         ),
+        Variant(
+            "uses ~terminated on a Python bool: ~False is −1 and ~True is −2, not 1 and 0",
+            step(r + gamma * future * ~bool(done)),
+            "~ is a bitwise NOT on Python ints and bools; write (not terminated) or "
+            "(1 - terminated) here (~ works as logical NOT only on numpy/torch bool arrays).",
+        ),
     ]
     nd = 0.0 if done else 1.0
     if sarsa:
@@ -596,6 +620,11 @@ def _td_variants(case: dict, sarsa: bool) -> list[Variant]:
             ),
             Variant(
                 "uses the mean of Q[s'] instead of its max", step(r + gamma * nd * Q[s2].mean())
+            ),
+            Variant(
+                "uses argmax (an action index) where max (a value) belongs",
+                step(r + gamma * nd * float(np.argmax(Q[s2]))),
+                "the target needs the best next VALUE: np.max(Q[s_next]), not np.argmax.",
             ),
             Variant("uses min instead of max over Q[s']", step(r + gamma * nd * Q[s2].min())),
             Variant(

@@ -79,6 +79,21 @@ def _returns_variants(r: np.ndarray, g: float) -> list[Variant]:
         Variant("leaves out r_t: G_t must include the reward of step t itself", ref - r, hint),
         Variant("discounts r_t too: G_t = γ·r_t + …", g * ref, hint),
         Variant("gives every step the whole-episode return G_0", np.full(t, ref[0]), hint),
+        Variant(
+            "is shifted by one step: it returns G_{t+1} (the return after step t) as G_t",
+            np.append(ref[1:], 0.0),
+            "store G after adding r_t: G = r_t + γ·G, then G_t = G.",
+        ),
+        Variant(
+            "skips the last step: the loop does not start at t = T − 1",
+            np.append(discounted_returns(r[:-1], g), 0.0) if t > 1 else np.zeros(1),
+            "sweep t = T−1, T−2, …, 0: for t in reversed(range(len(rewards))).",
+        ),
+        Variant(
+            "discounts twice (γ² per step)",
+            discounted_returns(r, g * g),
+            "G_t = r_t + γ·G_{t+1}: one factor γ per step.",
+        ),
     ]
     if std > 0:
         v.append(
@@ -269,6 +284,12 @@ def check_ddpg_targets(fn: Any) -> None:
             ),
             Variant("discounts twice (γ²)", r + g * g * nd * q_next),
             Variant("forgets the reward R", g * nd * q_next, "eq. 4.6 starts with R."),
+            Variant(
+                "averages the critic's values over the batch: each row needs its own "
+                "Q_t(S'_i, π_t(S'_i))",
+                r + g * nd * q_next.mean(),
+                "squeeze(-1) the critic's (B, 1) output; do not .mean() it.",
+            ),
         ]
         expect_values(
             c,

@@ -315,6 +315,13 @@ def _mse_variants(qa: np.ndarray, y: np.ndarray, eq: str) -> list[Variant]:
         ),
         Variant("halves the mean squared error", 0.5 * (d**2).mean(), f"{eq} has no factor ½."),
         Variant(
+            "forgets to square the error: the mean of (y − Q) is not a loss",
+            d.mean(),
+            f"{eq} squares each error before averaging, so positive and negative errors "
+            "cannot cancel.",
+        ),
+        Variant("forgets to square the error: the mean of (Q − y) is not a loss", -d.mean()),
+        Variant(
             "uses the absolute error instead of the squared error",
             np.abs(d).mean(),
             f"{eq} squares the error.",
@@ -583,7 +590,7 @@ def check_soft_update(fn: Any) -> None:
             stale = [
                 k
                 for k in want
-                if np.allclose(got[k], phi_t[k]) and not np.allclose(want[k], phi_t[k])
+                if np.array_equal(got[k], phi_t[k]) and not np.array_equal(want[k], phi_t[k])
             ]
             bad = next(k for k in want if not np.allclose(got[k], want[k], rtol=1e-5, atol=1e-6))
             c.fail(

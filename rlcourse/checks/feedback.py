@@ -156,7 +156,9 @@ def describe_type(value: Any) -> str:
         return "a TransferFunction"
     if isinstance(value, StateSpaceValue):
         return "a StateSpace"
-    return f"a {type(value).__name__} ({fmt(value)})"
+    name = type(value).__name__
+    article = "an" if name[:1] in "aeiou" else "a"
+    return f"{article} {name} ({fmt(value)})"
 
 
 # --------------------------------------------------------------------------- formatting

@@ -68,6 +68,12 @@ def _accel_variants(*args: Any, **kwargs: Any) -> list[Variant]:
         Variant("forgets to divide by (I + m·l²)", tau - c * w + m * g * l * math.sin(th), hint),
         Variant("forgets the torque τ", (-c * w + m * g * l * math.sin(th)) / den, hint),
         Variant(
+            "divides only the gravity term by (I + m·l²): brackets are missing around the "
+            "numerator",
+            tau - c * w + m * g * l * math.sin(th) / den,
+            "θ̈ = (τ − c·θ̇ + m·g·l·sin θ) / (I + m·l²): the whole numerator is divided.",
+        ),
+        Variant(
             "uses g/l·sin θ + τ/(m·l²): right only for I = 0 and c = 0",
             g / l * math.sin(th) + tau / (m * l**2),
             hint,
@@ -169,6 +175,16 @@ def _reward_variants(theta: float, theta_dot: float, u_prev: float) -> list[Vari
         ),
         Variant("has the wrong sign: the reward is a negated cost, ≤ 0", -r(wrapped), hint),
         Variant("forgets the effort term 0.001·u²", -(wrapped**2 + 0.1 * theta_dot**2), hint),
+        Variant(
+            "clips θ to [−π, π] instead of wrapping it: 2π − 0.2 rad is 0.2 rad from upright",
+            r(min(max(theta, -math.pi), math.pi)),
+            "wrapping adds or subtracts whole turns: θ = (θ + π) % (2π) − π.",
+        ),
+        Variant(
+            "converts θ to degrees: eq. 4.12 uses radians",
+            r(math.degrees(wrapped)),
+            hint,
+        ),
     ]
 
 

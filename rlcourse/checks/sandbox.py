@@ -288,7 +288,21 @@ def _encode(obj: Any, depth: int = 0) -> Any:
     except _Deadline:
         raise
     except BaseException:  # noqa: BLE001 - conversion of untrusted objects must not fail
-        return {"kind": "object", "type": _type_name(obj), "repr": _safe_repr(obj)}
+        return {"kind": "object", "type": _unplain_type(obj), "repr": _safe_repr(obj)}
+
+
+def _unplain_type(obj: Any) -> str:
+    """The type name of an object that could not be converted; arrays and tensors too large
+    (or of a dtype) to travel say their shape and dtype."""
+    name = _type_name(obj)
+    try:
+        if type(obj) is np.ndarray or name == "torch.Tensor":
+            shape = tuple(int(n) for n in obj.shape)
+            return f"{name} of shape {shape} ({str(obj.dtype).replace('torch.', '')})"[:200]
+    except BaseException as exc:  # noqa: BLE001
+        if isinstance(exc, _Deadline):
+            raise
+    return name
 
 
 def _encode_inner(obj: Any, depth: int) -> Any:
@@ -296,6 +310,8 @@ def _encode_inner(obj: Any, depth: int) -> Any:
         return _short(obj) if type(obj) is str else obj
     if type(obj) is float:
         return obj
+    if isinstance(obj, np.str_):  # e.g. rng.choice(["forward", "rotate"])
+        return _short(str(obj))
     if isinstance(obj, np.generic):
         arr = _plain_array(np.asarray(obj))
         if arr is None:
@@ -384,7 +400,32 @@ def _signal_usable() -> bool:
     return hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
 
 
+_ALARMS = {"fired": 0}  # how often the deadline fired during the current call
+_THIS_FILE = __file__
+
+
+def _escalation_tracer(frame: Any, event: str, arg: Any) -> Any:
+    """After a swallowed deadline: raise again at every line of the student's code, so even an
+    ``except BaseException: pass`` inside a loop cannot keep the call running."""
+    if frame.f_code.co_filename == _THIS_FILE:
+        return None
+    if event in ("call", "line"):
+        raise _Deadline
+    return _escalation_tracer
+
+
+def _escalate(frame: Any) -> None:
+    sys.settrace(_escalation_tracer)
+    while frame is not None and frame.f_code.co_filename != _THIS_FILE:
+        frame.f_trace_lines = True
+        frame.f_trace = _escalation_tracer
+        frame = frame.f_back
+
+
 def _on_alarm(signum: int, frame: Any) -> None:
+    _ALARMS["fired"] += 1
+    if _ALARMS["fired"] > 1:  # the first deadline was caught by the student's code
+        _escalate(frame)
     raise _Deadline
 
 
@@ -566,14 +607,23 @@ def _timed_call(
 
     timed_out = False
     if use_signal:
+        _ALARMS["fired"] = 0
+        outer_trace = sys.gettrace()
         try:
             try:
-                # Re-arm every 50 ms in case the student's code swallows the first alarm.
+                # Re-arm every 50 ms in case the student's code swallows the first alarm; from
+                # the second alarm on, every line of the student's code raises (_escalate).
                 signal.setitimer(signal.ITIMER_REAL, timeout, 0.05)
                 target()
             finally:
                 signal.setitimer(signal.ITIMER_REAL, 0)
+                if _ALARMS["fired"] > 1:
+                    sys.settrace(outer_trace)
         except _Deadline:
+            timed_out = True
+        if _ALARMS["fired"] > 0:
+            # the deadline was reached, even if the student's code caught it and returned or
+            # raised something else: it is a timeout
             timed_out = True
     else:
         timed_out = _run_traced(target, timeout) or "rec" not in holder
