@@ -300,15 +300,16 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     results = []
     stored = {}
-    if args.refine and OPTIMUM_FILE.exists():
+    if OPTIMUM_FILE.exists():  # a new run never replaces a better stored sequence
         acc = json.loads(OPTIMUM_FILE.read_text()).get("acc", {})
         stored = {r["x0_lead"]: r for r in acc.get("starts", [])}
     for x0 in args.starts:
-        if x0 in stored:
-            refined = refine_start(x0, np.array(stored[x0]["actions"]))
-            result = refined if refined["return"] > stored[x0]["return"] else dict(stored[x0])
+        if args.refine and x0 in stored:
+            result = refine_start(x0, np.array(stored[x0]["actions"]))
         else:
             result = optimise_start(x0, hops=args.hops)
+        if x0 in stored and stored[x0]["return"] >= result["return"]:
+            result = dict(stored[x0])
         pi = simulate(
             AccPIController(),
             gym.make("rlcourse/AdaptiveCruiseControl-v0"),

@@ -25,6 +25,7 @@ k_E ≈ 0.2, leads to the best basin). Run: ``python -m benchmarks.optimum_pendu
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
 from dataclasses import dataclass
@@ -34,7 +35,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 import rlcourse  # noqa: F401  (registers the environments)
-from benchmarks.common import update_optimum_file
+from benchmarks.common import OPTIMUM_FILE, update_optimum_file
 from rlcourse.baselines import EnergyLQRController, pendulum_lqr_gain
 from rlcourse.training import simulate
 
@@ -275,8 +276,11 @@ def optimise(
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Swing-up optimum by trajectory optimisation")
     parser.add_argument("--hops", type=int, default=0, help="basin-hopping rounds")
+    parser.add_argument(
+        "--gains", type=float, nargs="+", default=None, help="energy gains of the starts"
+    )
     args = parser.parse_args(argv)
-    result = optimise(hops=args.hops)
+    result = optimise(hops=args.hops, **({"gains": tuple(args.gains)} if args.gains else {}))
     classical = simulate(EnergyLQRController(), gym.make("rlcourse/PendulumSwingUp-v0"))
     entry = {
         "return": result.return_env,
@@ -290,7 +294,11 @@ def main(argv: list[str] | None = None) -> int:
         "actions": result.actions,
         "log": result.log,
     }
-    update_optimum_file("pendulum", entry)
+    stored = json.loads(OPTIMUM_FILE.read_text()).get("pendulum") if OPTIMUM_FILE.exists() else None
+    if stored is not None and stored["return"] >= result.return_env:
+        print(f"kept the stored optimum {stored['return']:.2f} (this run: {result.return_env:.2f})")
+    else:
+        update_optimum_file("pendulum", entry)
     print(
         f"swing-up optimum: {result.return_env:.2f} in the env ({result.return_model:.2f} on the "
         f"model), upright within 0.1 rad after {result.upright_time:.2f} s, max |θ̇| "

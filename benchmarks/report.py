@@ -44,13 +44,18 @@ def _machine_lines() -> list[str]:
             seen.append((path.name, machine))
     if not seen:
         return ["No results yet."]
-    name, m = seen[0]
+    m = seen[0][1]
+    threads = sorted({mm["torch_threads"] for n, mm in seen if n != OPTIMUM_FILE.name})
     lines = [
-        f"- CPU: {m['cpu']}, `nproc` = {m['nproc']}; Python {m['python']}, torch {m['torch']} "
-        f"({m['torch_threads']} thread), Stable-Baselines3 {m['stable_baselines3']}.",
+        f"- CPU: {m['cpu']}, `nproc` = {m['nproc']}; Python {m['python']}, torch {m['torch']}, "
+        f"Stable-Baselines3 {m['stable_baselines3']}; torch threads in the learning runs: "
+        f"{', '.join(map(str, threads))}.",
+        "- The machine was shared with up to 8 engineers' jobs (1-minute load average 4–10 on "
+        "2 cores during the runs; the learning runs were started with `nice -n 15`). CPU time "
+        "of the process is the fair clock here; wall times are inflated and vary with the load.",
     ]
-    loads = ", ".join(f"{n}: {mm.get('load_average_at_start')}" for n, mm in seen)
-    lines.append(f"- 1-minute load average when each file was last written: {loads}.")
+    loads = ", ".join(f"{n}: {mm.get('load_average_at_start'):.1f}" for n, mm in seen)
+    lines.append(f"- 1-minute load average when each results file was last written: {loads}.")
     return lines
 
 

@@ -121,7 +121,7 @@ class EnergyLQRController:
     q, r : sequence of float, float
         LQR weights; the reward's own by default (K ≈ [42.9, 13.6]).
     energy_gain : float
-        k_E of the swing-up law (1/(J·rad/s)); 1 scores best on the course's reward.
+        k_E of the swing-up law (N·m per J·rad/s); 1 scores best on the course's reward.
     switch_angle : float
         |θ| (rad) below which the LQR takes over.
     torques : sequence of float, optional
@@ -134,7 +134,9 @@ class EnergyLQRController:
     --------
     >>> controller = EnergyLQRController()
     >>> controller.act([0.0, 1.0, 0.0])  # upright at rest: no torque needed
-    array([0.], dtype=float32)
+    array([-0.], dtype=float32)
+    >>> controller.act([0.0, -1.0, 0.0])  # hanging at rest: kick to start pumping
+    array([2.], dtype=float32)
     """
 
     def __init__(

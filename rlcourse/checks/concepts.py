@@ -464,6 +464,7 @@ def check_epsilon_greedy(fn: Any) -> None:
         )
 
     idx = {t: [i for i, x in enumerate(tags) if x == t] for t in set(tags)}
+
     def require_rng_use() -> None:
         for tag, seed_i in (("uniform", 1), ("mid", 2)):
             last = idx[tag][-1]

@@ -315,13 +315,6 @@ def _mse_variants(qa: np.ndarray, y: np.ndarray, eq: str) -> list[Variant]:
         ),
         Variant("halves the mean squared error", 0.5 * (d**2).mean(), f"{eq} has no factor ½."),
         Variant(
-            "forgets to square the error: the mean of (y − Q) is not a loss",
-            d.mean(),
-            f"{eq} squares each error before averaging, so positive and negative errors "
-            "cannot cancel.",
-        ),
-        Variant("forgets to square the error: the mean of (Q − y) is not a loss", -d.mean()),
-        Variant(
             "uses the absolute error instead of the squared error",
             np.abs(d).mean(),
             f"{eq} squares the error.",
@@ -331,6 +324,13 @@ def _mse_variants(qa: np.ndarray, y: np.ndarray, eq: str) -> list[Variant]:
             huber,
             f"{eq} is the plain mean squared error.",
         ),
+        Variant(
+            "forgets to square the error: the mean of (y − Q) is not a loss",
+            d.mean(),
+            f"{eq} squares each error before averaging, so positive and negative errors "
+            "cannot cancel.",
+        ),
+        Variant("forgets to square the error: the mean of (Q − y) is not a loss", -d.mean()),
     ]
 
 
@@ -433,6 +433,14 @@ def _loss_value(
             hint=f"{eq}: L = (1/M)·Σ (...)² is one number: finish with .mean().",
         )
     got = c.number(value, inputs, expected=expected)
+    if value.requires_grad and res.grad_error and "second time" in res.grad_error:
+        c.fail(
+            "calls .backward() itself: the loss function must only compute and return the loss",
+            inputs=inputs,
+            note=res.grad_error.split(" (or ", 1)[0],
+            hint="the agent calls optimizer.zero_grad(), loss.backward() and optimizer.step() "
+            "on the tensor you return; remove the .backward() call from your function.",
+        )
     if value.requires_grad and res.grad_error:
         c.fail(
             f"no gradient reaches {what}: the loss has no autograd graph behind it",
@@ -477,6 +485,16 @@ def _check_grad(
                 f"{what} to the loss.",
             )
         if have.shape != want.shape or not np.allclose(have, want, rtol=1e-4, atol=1e-6):
+            if have.shape == want.shape and np.allclose(have, 2 * want, rtol=1e-4, atol=1e-6):
+                c.fail(
+                    f"the gradient reaching {what} is doubled: does your function call "
+                    ".backward() itself?",
+                    inputs=inputs,
+                    expected=f"∂L/∂{key.split('.', 1)[-1]} = {fmt(want)}",
+                    got=f"{fmt(have)}",
+                    hint="the agent calls loss.backward() on the tensor you return; a "
+                    ".backward() inside the function adds the same gradient a second time.",
+                )
             zero = not np.any(have)
             c.fail(
                 f"no gradient reaches {what}: it was detached from the loss"
@@ -531,14 +549,20 @@ def check_soft_update(fn: Any) -> None:
         if not isinstance(t_after, ModuleValue) or not isinstance(o_after, ModuleValue):
             c.fail("replaced the target or online module by something else", inputs=inputs)
         if not same(to_plain(online), o_after):
-            swapped = _params_close(o_after.params, _blend(phi_t, phi, tau))
-            c.fail(
-                "updated the online network instead of the target (arguments swapped?)"
-                if swapped
-                else "changed the online network: it must only be read",
-                inputs=inputs,
-                expected="online unchanged; target ← τ·online + (1 − τ)·target",
-                hint="eq. 4.4: only the target φ_t moves towards the online φ.",
+            if _params_close(o_after.params, _blend(phi_t, phi, tau)):
+                c.fail(
+                    "updated the online network instead of the target (arguments swapped?)",
+                    inputs=inputs,
+                    expected="online unchanged; target ← τ·online + (1 − τ)·target",
+                    hint="eq. 4.4: only the target φ_t moves towards the online φ.",
+                )
+            c.unchanged(
+                online,
+                o_after,
+                "online",
+                inputs,
+                hint="eq. 4.4: only the target φ_t moves towards the online φ; the online "
+                "network must only be read.",
             )
         got = t_after.params
         if _params_close(got, phi_t):

@@ -10,6 +10,7 @@ hint tied to the lecture equation.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import textwrap
@@ -104,6 +105,7 @@ def same(a: Any, b: Any) -> bool:
             and all(_arrays_equal(a.params[k], b.params[k]) for k in a.params)
             and a.buffers.keys() == b.buffers.keys()
             and all(_arrays_equal(a.buffers[k], b.buffers[k]) for k in a.buffers)
+            and a.requires_grad == b.requires_grad
         )
     if isinstance(a, GeneratorValue):
         return same(a.state, b.state)
@@ -479,12 +481,42 @@ class Check:
         self, before: Any, after: Any, what: str, inputs: Mapping[str, Any] | None, hint: str = ""
     ) -> None:
         """Fail when an argument that must only be read was changed by the call."""
-        if not same(to_plain(before), after):
+        plain = to_plain(before)
+        if not same(plain, after):
+            if (
+                isinstance(plain, ModuleValue)
+                and isinstance(after, ModuleValue)
+                and plain.requires_grad != after.requires_grad
+                and same(plain, dataclasses.replace(after, requires_grad=plain.requires_grad))
+            ):
+                flags = plain.requires_grad
+                off = [k for k, v in after.requires_grad.items() if not v and flags.get(k)]
+                self.fail(
+                    f"switched off the gradients of {what} and left them off"
+                    if off
+                    else f"changed requires_grad of {what}'s parameters",
+                    inputs=inputs,
+                    note=f"requires_grad is now False for {', '.join(off[:4])}" if off else "",
+                    hint=f"{what} is trained elsewhere: if you freeze it here "
+                    "(requires_grad_(False)), switch it back before returning — or simply "
+                    "leave it alone; the optimiser only steps the parameters it owns.",
+                )
+            shown_before, shown_after = fmt(before), fmt(after)
+            if isinstance(plain, ModuleValue) and isinstance(after, ModuleValue):
+                changed = [
+                    k
+                    for k in plain.params
+                    if k not in after.params or not _arrays_equal(plain.params[k], after.params[k])
+                ]
+                if changed and changed[0] in after.params:
+                    k = changed[0]
+                    shown_before = f"{k} = {fmt(plain.params[k])}"
+                    shown_after = f"{k} = {fmt(after.params[k])}"
             self.fail(
                 f"changed its input {what} in place",
                 inputs=inputs,
-                expected=f"{what} left as it was: {fmt(before)}",
-                got=f"{what} after the call: {fmt(after)}",
+                expected=f"{what} left as it was: {shown_before}",
+                got=f"{what} after the call: {shown_after}",
                 hint=hint
                 or f"{what} should only be read: compute a new value instead of writing into it "
                 "(avoid +=, [...] = and *_ methods on it).",

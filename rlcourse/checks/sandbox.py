@@ -322,9 +322,12 @@ def _encode_inner(obj: Any, depth: int) -> Any:
         if arr is None:
             raise TypeError("unsupported array")
         return {"kind": "ndarray", "array": arr}
-    if type(obj) in (tuple, list):
+    if type(obj) in (tuple, list) or (
+        isinstance(obj, tuple) and isinstance(getattr(type(obj), "_fields", None), tuple)
+    ):  # a namedtuple travels as a plain tuple
+        kind = "list" if type(obj) is list else "tuple"
         items = [_encode(x, depth + 1) for x in list(obj)[:MAX_ITEMS]]
-        return {"kind": type(obj).__name__, "items": items, "truncated": len(obj) > MAX_ITEMS}
+        return {"kind": kind, "items": items, "truncated": len(obj) > MAX_ITEMS}
     if type(obj) is dict:
         pairs = list(obj.items())[:MAX_ITEMS]
         items = [[_encode(k, depth + 1), _encode(v, depth + 1)] for k, v in pairs]
