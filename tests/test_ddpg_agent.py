@@ -292,7 +292,7 @@ def test_full_swing_up_meets_matlabs_stop_rule():
 
 @pytest.mark.slow
 def test_full_acc_run_learns_to_drive():
-    # 40 episodes (24k steps): far better than doing nothing (-6000), still below the
+    # 40 episodes (~24k steps): far better than doing nothing (-6000), still below the
     # issue's target of +50 over the seven lead starts (see the DDPG report)
     task = rlcourse.tasks.get("acc-ddpg")
     agent = task.make_agent(seed=0)
