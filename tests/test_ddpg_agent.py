@@ -91,6 +91,18 @@ def test_critic_returns_batch_by_one_and_warm_up_is_uniform():
     assert warm.min() >= -3.0 and warm.max() <= 2.0 and warm.mean() == pytest.approx(-0.5, abs=0.1)
 
 
+def test_warm_up_gains_give_a_noisy_linear_controller():
+    config = dataclasses.replace(TINY, learning_starts=1000, warmup_gains=(0.5, 0.0, 0.0))
+    agent = DDPGAgent(ACC_OBS, ACC_ACT, config, seed=0)
+    obs = np.array([1.0, 7.0, 20.0])
+    warm = np.array([agent.act(obs)[0] for _ in range(2000)])
+    assert warm.mean() == pytest.approx(0.5, abs=0.05)  # A = K·S + N, N zero-mean
+    assert 0.1 < warm.std() < 0.6  # noise σ = 0.3, not a uniform draw on [-3, 2]
+    assert agent.act(np.array([100.0, 0.0, 0.0]))[0] == pytest.approx(2.0)  # clipped
+    with pytest.raises(ValueError, match="warmup_gains"):
+        DDPGAgent(ACC_OBS, ACC_ACT, dataclasses.replace(TINY, warmup_gains=(1.0,)), seed=0)
+
+
 def test_same_seed_same_actions_and_updates():
     runs = []
     for _ in range(2):

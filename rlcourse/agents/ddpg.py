@@ -98,6 +98,9 @@ class DDPGConfig:
     """Mini-batch size M (MATLAB: 128 swing-up, 64 ACC)."""
     learning_starts: int = 1_000
     """Warm-up: uniformly random actions and no learning for this many steps (MATLAB: 0)."""
+    warmup_gains: tuple[float, ...] | None = None
+    """Warm-up actions A = K·S + N (a simple linear controller plus noise) instead of uniform
+    random ones, so the first buffer holds informative data; None: uniform (the default)."""
     gradient_steps: int = 1
     """Gradient updates (critic, actor, both targets) per environment step (MATLAB: 1)."""
     noise: str = "gaussian"
@@ -127,7 +130,7 @@ class DDPGConfig:
         if not 0.0 < self.tau <= 1.0 or not 0.0 <= self.gamma <= 1.0:
             raise ValueError("need 0 < tau <= 1 and 0 <= gamma <= 1")
         self.actor_hidden, self.critic_hidden = tuple(self.actor_hidden), tuple(self.critic_hidden)
-        for name in ("obs_offset", "obs_scale"):
+        for name in ("obs_offset", "obs_scale", "warmup_gains"):
             if getattr(self, name) is not None:
                 setattr(self, name, tuple(float(v) for v in getattr(self, name)))
 
@@ -158,12 +161,15 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
         actor_hidden=(400, 300), critic_hidden=(400, 300), batch_size=128, **_MATLAB
     ),
     "acc": DDPGConfig(
-        noise_std=0.3,
+        grad_clip=1.0,
+        learning_starts=2_000,
+        warmup_gains=(0.45, 0.0, 0.0),  # warm-up with a proportional controller on e, plus noise
+        noise_std=0.25,
         noise_std_decay=1e-4,
         noise_std_min=0.05,
         sample_time=0.1,
         obs_offset=(0.0, 0.0, 25.0),
-        obs_scale=(0.2, 0.01, 0.2),
+        obs_scale=(2.0, 0.01, 0.2),
     ),
     "acc-matlab": DDPGConfig(
         actor_hidden=(48, 48, 48),
@@ -253,6 +259,9 @@ class DDPGAgent(BaseAgent):
             raise ValueError("DDPG needs finite action bounds to scale its tanh output")
         scale = np.ones(n_obs) if cfg.obs_scale is None else np.asarray(cfg.obs_scale)
         offset = np.zeros(n_obs) if cfg.obs_offset is None else np.asarray(cfg.obs_offset)
+        gains = cfg.warmup_gains
+        if gains is not None and (len(gains) != n_obs or n_act != 1):
+            raise ValueError(f"warmup_gains needs {n_obs} entries and a 1-D action space")
         for name, value in (("obs_scale", scale), ("obs_offset", offset)):
             if value.shape != (n_obs,):
                 raise ValueError(f"{name} has {value.size} entries, expected {n_obs}")
@@ -295,8 +304,12 @@ class DDPGAgent(BaseAgent):
     # -- acting ---------------------------------------------------------------------------
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """A = π(S; θ) + N clipped to the bounds when exploring, else π(S; θ); float32 (n_act,)."""
-        if explore and self.total_steps < self.config.learning_starts:
-            return self.rng.uniform(self.low, self.high).astype(np.float32)  # warm-up
+        cfg = self.config
+        if explore and self.total_steps < cfg.learning_starts:
+            if cfg.warmup_gains is None:
+                return self.rng.uniform(self.low, self.high).astype(np.float32)  # warm-up
+            a = float(np.dot(cfg.warmup_gains, obs)) + self.noise()  # A = K·S + N
+            return np.clip(a, self.low, self.high).astype(np.float32)
         with torch.no_grad():
             a = self.actor(torch.as_tensor(obs, dtype=torch.float32).reshape(1, -1))[0].numpy()
         if explore:

@@ -100,7 +100,7 @@ def check_vacuum_policy(fn: Any) -> None:
         _, p, seed = owner[i]
         return {"rng": f"np.random.default_rng({seed})", "p_forward": p, "max_turn": max_turn}
 
-    n_probe = groups[0][2]  # a short first batch, so broken code fails fast
+    n_probe = 5  # a short first batch, so broken (or very chatty) code fails fast
     results = c.call_many(calls[:n_probe], inputs)
     for i, r in enumerate(results):
         _vacuum_parse(c, r.value, inputs(i))
@@ -422,7 +422,7 @@ def check_epsilon_greedy(fn: Any) -> None:
         _, q, eps, seed = meta[i]
         return {"q_values": q, "epsilon": eps, "rng": f"np.random.default_rng({seed})"}
 
-    n_probe = 16  # the ε = 0 cases first, so broken code fails fast
+    n_probe = 4  # a few ε = 0 cases first, so broken (or very chatty) code fails fast
     results = c.call_many(calls[:n_probe], inputs)
     for i, r in enumerate(results):
         _as_index(c, r.value, len(meta[i][1]), inputs(i))
