@@ -23,7 +23,7 @@ def quadratic_reward(error: float, action: float, q: float, r: float) -> float:
 def shaped_reward(
     error: float, action: float, violated: bool, q: float, r: float, penalty: float
 ) -> float:
-    """QR reward plus a discrete penalty: ``-(q·e² + r·u²) - penalty`` when a constraint is violated."""
+    """QR reward plus a discrete penalty: ``-(q·e² + r·u²) - penalty`` when ``violated``."""
     reward = quadratic_reward(error, action, q, r)
     if violated:
         reward -= penalty  # discontinuous term: a negative reward for breaking a constraint
