@@ -304,11 +304,11 @@ def test_full_swing_up_meets_matlabs_stop_rule():
 
 @pytest.mark.slow
 def test_full_acc_run_learns_to_drive():
-    # 40 episodes (~24k steps): far better than doing nothing (-6000), still below the
-    # issue's target of +50 over the seven lead starts (see the DDPG report)
+    # the shipped run: 60 episodes (~35k steps, ~2 min) reach about -75 over the seven lead
+    # starts; far better than doing nothing (-6000), still below the issue's +50 target
     task = rlcourse.tasks.get("acc-ddpg")
     agent = task.make_agent(seed=0)
-    options = dataclasses.replace(task.options(quick=False), max_episodes=40)
+    options = dataclasses.replace(task.options(quick=False), max_episodes=60)
     task.train(agent, options, seed=0, progress=False)
     result = task.evaluate(agent)
-    assert result["return"] >= -1000.0, result
+    assert result["return"] >= -200.0, result
