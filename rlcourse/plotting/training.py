@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 __all__ = ["plot_training", "LivePlot", "in_notebook"]
 
@@ -83,7 +84,7 @@ def _draw(
     if stop_value is not None:
         ax.axhline(stop_value, ls="--", color="k", lw=1.0, label=f"stop value ({stop_value:g})")
     if optimum is not None:
-        ax.axhline(optimum, ls=":", color="tab:green", lw=1.5, label=f"optimum (≈ {optimum:g})")
+        ax.axhline(optimum, ls=":", color="tab:green", lw=1.5, label=f"best found (≈ {optimum:g})")
     evaluations = getattr(history, "evaluations", [])
     if evaluations:
         ep, ret = zip(*evaluations, strict=True)
@@ -92,7 +93,8 @@ def _draw(
     ax.set_ylabel("return (sum of rewards per episode)")
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower right", fontsize="small")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # whole episodes only
+    ax.legend(loc="best", fontsize="small")
 
 
 class LivePlot:
