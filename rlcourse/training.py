@@ -9,6 +9,7 @@ Manager, and stops on MATLAB's stop criteria. It returns a ``TrainingHistory``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -76,6 +77,9 @@ class TrainingOptions:
     ``({"x0_lead": 41.0}, {"x0_lead": 50.0}, ...)``); None: the env's own reset."""
     evaluation_seed: int = 1_000_000
     """Evaluation episode k resets its env with seed ``evaluation_seed + k``."""
+    keep_best: bool = False
+    """At the end, put the agent back as it was after its best evaluation (MATLAB saves such
+    agents with SaveAgentCriteria "EvaluationStatistic"); needs ``evaluation_episodes``."""
 
     def __post_init__(self) -> None:
         for name in ("max_episodes", "max_steps_per_episode", "score_averaging_window"):
@@ -94,6 +98,8 @@ class TrainingOptions:
             )
         if "EvaluationStatistic" in criteria and not self.evaluation_episodes:
             raise ValueError("stop_criteria='EvaluationStatistic' needs evaluation_episodes ≥ 1")
+        if self.keep_best and not self.evaluation_episodes:
+            raise ValueError("keep_best=True needs evaluation_episodes ≥ 1 to know which is best")
 
     def stop_rules(self) -> tuple[tuple[str, ...], tuple[float, ...]]:
         """The stop criteria and their values as two tuples (empty when there is none)."""
@@ -129,6 +135,8 @@ class TrainingHistory:
     """Per-episode means of every value the agent logged (loss, epsilon, ...)."""
     evaluations: list[tuple[int, float]] = dataclasses.field(default_factory=list)
     """(episodes trained so far, mean deterministic return) of each evaluation."""
+    best_evaluation: tuple[int, float] | None = None
+    """The evaluation the agent was restored to by ``keep_best`` (None: not used)."""
     total_steps: int = 0
     """Environment steps over all episodes."""
     wall_time: float = 0.0
@@ -232,6 +240,12 @@ def evaluate(
         trajectory = simulate(policy, env, max_steps=max_steps, seed=episode_seed, options=options)
         returns.append(trajectory.total_reward)
     return returns
+
+
+def _snapshot(agent: Any) -> dict[str, Any]:
+    """A deep copy of the agent's state without its experience buffer (for ``keep_best``)."""
+    state = {k: v for k, v in agent.state_dict().items() if k != "buffer"}
+    return copy.deepcopy(state)
 
 
 def _modules(agent: Any) -> list[nn.Module]:
@@ -353,6 +367,7 @@ def train(
         eval_env = gym.make(env.spec) if env.spec is not None else env
     start = time.perf_counter()
     bar = tqdm(total=options.max_episodes, disable=not progress, desc="training", unit="ep")
+    best_state: tuple[tuple[int, float], dict[str, Any]] | None = None
     try:
         for episode in range(1, options.max_episodes + 1):
             obs, _ = env.reset(seed=seed if episode == 1 else None)
@@ -401,6 +416,10 @@ def train(
                     max_steps=options.max_steps_per_episode,
                 )
                 history.evaluations.append((episode, float(np.mean(returns))))
+                if options.keep_best and (
+                    best_state is None or history.evaluations[-1][1] > best_state[0][1]
+                ):
+                    best_state = (history.evaluations[-1], _snapshot(agent))
             history.elapsed.append(time.perf_counter() - start)
 
             bar.update(1)
@@ -417,6 +436,9 @@ def train(
                 break
         else:
             history.stop_reason = f"max_episodes ({options.max_episodes}) reached"
+        if best_state is not None:
+            history.best_evaluation, state = best_state
+            agent.load_state_dict(state)
     finally:
         bar.close()
         history.wall_time = time.perf_counter() - start

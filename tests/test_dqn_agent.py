@@ -1,5 +1,6 @@
 """DQNAgent: each equation's function is really used; terminal handling; ε decay; learning."""
 
+import copy
 import dataclasses
 
 import gymnasium as gym
@@ -201,3 +202,34 @@ def test_swing_up_meets_matlab_stop_rule():
     assert history.average_rewards[-1] >= -1100
     trajectory = simulate(agent, task.make_env())
     assert trajectory.total_reward >= -1000
+
+
+def test_double_dqn_values_the_online_critics_choice_with_the_target_critic():
+    seen, batches = [], []
+
+    def spy(rewards, next_q_target, terminated, gamma):
+        seen.append(next_q_target.clone())
+        return dqn_targets(rewards, next_q_target, terminated, gamma)
+
+    env = _pendulum()
+    agent = _agent(env, dataclasses.replace(SMALL, double_dqn=True, tau=0.0), td_target_fn=spy)
+    with torch.no_grad():  # make the two critics disagree about the best next action
+        agent.target_network[-1].bias += torch.tensor([0.0, 5.0, -5.0])
+    sample = agent.buffer.sample
+    agent.buffer.sample = lambda *args: batches.append(sample(*args)) or batches[-1]
+    online_before = copy.deepcopy(agent.q_network)
+    _run(agent, env, steps=SMALL.learning_starts)  # exactly one learning step
+    assert len(seen) == 1 and seen[0].shape == (SMALL.batch_size, 1)
+    with torch.no_grad():
+        next_obs = batches[0].next_obs
+        choice = online_before(next_obs).argmax(dim=1, keepdim=True)  # a* of the online critic
+        expected = agent.target_network(next_obs).gather(1, choice)  # Q_t(S', a*)
+    torch.testing.assert_close(seen[0], expected)
+    assert not torch.allclose(expected[:, 0], agent.target_network(next_obs).max(1).values)
+
+
+def test_gradient_steps_take_several_learning_steps_per_env_step():
+    env = _pendulum()
+    agent = _agent(env, dataclasses.replace(SMALL, gradient_steps=3))
+    _run(agent, env, steps=20)
+    assert agent.learn_steps == 3 * (20 - SMALL.learning_starts + 1)

@@ -213,6 +213,10 @@ def test_training_plot_has_curves_labels_and_lines():
     assert any("708" in s for s in labels)
     assert ax.get_xlabel() == "episode" and "return" in ax.get_ylabel()
     assert ax.get_title() == "DQN swing-up"
+    assert not any("kept" in s for s in labels)
+    history.evaluations, history.best_evaluation = [(1, -950.0), (2, -800.0)], (2, -800.0)
+    labels = [t.get_text() for t in plot_training(history).axes[0].get_legend().get_texts()]
+    assert any("kept agent" in s for s in labels) and any("evaluation" in s for s in labels)
 
 
 def test_live_plot_is_off_outside_notebooks():
@@ -256,3 +260,52 @@ def test_combined_stop_criteria_need_all_of_them():
     assert history.stop_reason.startswith("EpisodeCount 6 >= 6 and EvaluationStatistic")
     with pytest.raises(ValueError, match="2 stop criteria need 2 stop values"):
         TrainingOptions(stop_criteria=("EpisodeCount", "AverageReward"), stop_value=1.0)
+
+
+class ScheduledAgent(RandomAgent):
+    """Greedy policy changes after each episode by a schedule: 'lean' balances, 'left' falls."""
+
+    def __init__(self, schedule: list[str]) -> None:
+        super().__init__()
+        self.schedule, self.episode, self.mode = schedule, 0, schedule[0]
+
+    def act(self, obs, explore=True):
+        if explore:
+            return super().act(obs, explore)
+        return int(obs[2] > 0) if self.mode == "lean" else 0  # push towards the lean, or left
+
+    def end_episode(self):
+        self.episode += 1
+        self.mode = self.schedule[min(self.episode, len(self.schedule) - 1)]
+        return {}
+
+    def state_dict(self):
+        return {"mode": self.mode, "buffer": "not copied"}
+
+    def load_state_dict(self, state):
+        assert "buffer" not in state  # keep_best copies the agent without its buffer
+        self.mode = state["mode"]
+
+
+@pytest.mark.parametrize("keep_best", [True, False])
+def test_keep_best_restores_the_agent_of_the_best_evaluation(keep_best):
+    options = TrainingOptions(
+        max_episodes=4,
+        stop_criteria=None,
+        evaluation_episodes=1,
+        evaluation_frequency=1,
+        keep_best=keep_best,
+    )
+    agent = ScheduledAgent(["left", "lean", "left", "left", "left"])
+    history = train(agent, cartpole(), options, seed=0, progress=False)
+    scores = [value for _, value in history.evaluations]
+    assert scores[0] > max(scores[1:])  # the "lean" policy, evaluated after episode 1, is best
+    if keep_best:
+        assert agent.mode == "lean" and history.best_evaluation == history.evaluations[0]
+    else:
+        assert agent.mode == "left" and history.best_evaluation is None
+
+
+def test_keep_best_needs_evaluations():
+    with pytest.raises(ValueError, match="keep_best"):
+        TrainingOptions(keep_best=True)

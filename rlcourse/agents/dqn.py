@@ -1,7 +1,7 @@
 """Deep Q-network (lecture 4.4): targets (eq. 4.2), loss (eq. 4.3) and the DQN agent.
 
 Read top to bottom: the two exercise functions, the config, the presets, the agent (critic
-Q(S, ·), target critic, experience buffer, ε-greedy acting, one learning step per env step).
+Q(S, ·), target critic, experience buffer, ε-greedy acting, learning steps every few env steps).
 """
 
 from __future__ import annotations
@@ -31,7 +31,8 @@ def dqn_targets(rewards: Tensor, next_q_target: Tensor, terminated: Tensor, gamm
     ----------
     rewards : Tensor, shape (B,)
     next_q_target : Tensor, shape (B, n_actions)
-        The *target* critic's values Q_t(S', ·).
+        The *target* critic's values Q_t(S', ·). With double DQN the agent passes shape
+        (B, 1): Q_t(S', a*) for the online critic's choice a*, so the max returns it.
     terminated : Tensor, shape (B,), bool or 0/1
         True where S' is a terminal state. A time-limit truncation is not terminal and
         still bootstraps.
@@ -75,6 +76,11 @@ class DQNConfig:
     """Transitions stored before the first learning step (MATLAB: one mini-batch)."""
     train_frequency: int = 1
     """Environment steps between learning steps (MATLAB: 1)."""
+    gradient_steps: int = 1
+    """Learning steps (mini-batches) taken each time learning is due (MATLAB: 1)."""
+    double_dqn: bool = False
+    """Double DQN: the online critic picks argmax_a' Q(S', a'), the target critic values it
+    (MATLAB's UseDoubleDQN; it curbs the max's overestimation). False: eq. 4.2 as printed."""
     tau: float = 1e-3
     """Smoothing factor τ of the soft target update, eq. 4.4 (TargetSmoothFactor); 1 copies."""
     target_update_frequency: int = 1
@@ -104,18 +110,22 @@ DQN_PRESETS: dict[str, DQNConfig] = {
         epsilon_min=0.02,
         max_grad_norm=10.0,
     ),
-    # Discrete swing-up, tuned for wall time (one update every 2 steps): MATLAB's rule in
-    # 18k-24k steps, greedy return about -715 to -730 (benchmarks/train_dqn.py, 3 seeds).
+    # Discrete swing-up, tuned for env steps at a CPU cost below SB3's: double DQN, two
+    # mini-batches of 128 per env step, ε floor 0.1 (the rule then needs a policy that
+    # tolerates 10% random torques). MATLAB's rule in 8.8k-10.8k steps, greedy return -720 to
+    # -738 (benchmarks/sb3_compare.py pendulum-dqn, seeds 0-2).
     "pendulum": DQNConfig(
-        hidden_sizes=(64, 64),
-        learning_rate=1e-3,
-        batch_size=64,
+        hidden_sizes=(128, 128),
+        learning_rate=5e-4,
+        batch_size=128,
         buffer_size=50_000,
         learning_starts=1_000,
-        train_frequency=2,
+        train_frequency=1,
+        gradient_steps=2,
+        double_dqn=True,
         tau=0.01,
-        epsilon_decay=0.001,
-        epsilon_min=0.01,
+        epsilon_decay=0.0005,
+        epsilon_min=0.1,
         max_grad_norm=10.0,
     ),
     # MATLAB's DQN pendulum example (rlQValueRepresentation era, matlab-reference.md §2).
@@ -136,7 +146,7 @@ DQN_PRESETS: dict[str, DQNConfig] = {
 
 
 class DQNAgent(BaseAgent):
-    """DQN (lecture 4.4.2): ε-greedy acting, a circular buffer, one critic update per step.
+    """DQN (lecture 4.4.2): ε-greedy acting, a circular buffer, critic updates as configured.
 
     Every piece of the update can be replaced by a student's function with the same
     signature: ``td_target_fn`` (``dqn_targets``, eq. 4.2), ``loss_fn`` (``dqn_loss``, 4.3),
@@ -213,9 +223,11 @@ class DQNAgent(BaseAgent):
         self.env_steps += 1
         c = self.config
         ready = len(self.buffer) >= max(c.learning_starts, c.batch_size)
+        info: dict[str, float] = {}
         if ready and self.env_steps % c.train_frequency == 0:
-            return self.learn()
-        return {}
+            for _ in range(c.gradient_steps):
+                info = self.learn()
+        return info
 
     def learn(self) -> dict[str, float]:
         """One learning step: steps 4-8 of the DQN algorithm (lecture 4.4.2)."""
@@ -223,6 +235,9 @@ class DQNAgent(BaseAgent):
         batch = self.buffer.sample(c.batch_size, self.rng)  # M experiences, uniformly
         with torch.no_grad():
             next_q_target = self.target_network(batch.next_obs)  # Q_t(S', ·), (M, n_actions)
+            if c.double_dqn:  # keep only Q_t(S', argmax_a' Q(S', a')): the max then picks it
+                best = self.q_network(batch.next_obs).argmax(dim=1, keepdim=True)  # (M, 1)
+                next_q_target = next_q_target.gather(1, best)  # (M, 1)
             td_target = self.td_target_fn(batch.rewards, next_q_target, batch.terminated, c.gamma)
         q_values = self.q_network(batch.obs)  # Q(S, ·), (M, n_actions)
         loss = self.loss_fn(q_values, batch.actions, td_target.detach())  # eq. 4.3

@@ -134,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
         "stop_reason": history.stop_reason,
         "matlab_stop_rule_met": task.first_meets_matlab_rule(history),
         "final_average_reward": history.average_rewards[-1],
+        "kept_best_evaluation": _kept(history),
         "evaluation": result,
         "config": dataclasses.asdict(agent.config),
         "training_options": dataclasses.asdict(options),
@@ -156,9 +157,20 @@ def run(args: argparse.Namespace) -> int:
         f"{task.name}: {history.episodes} episodes, {history.total_steps} steps, "
         f"{history.wall_time:.1f} s ({history.stop_reason})"
     )
+    if history.best_evaluation is not None:
+        episode, value = history.best_evaluation
+        print(f"kept the agent of episode {episode} (best training evaluation, {value:.2f})")
     print(f"evaluation return: {result['return']:.2f}" + _extra(result))
     print(f"saved {out}, {out.with_suffix('.png')}, {out.with_suffix('.json')}")
     return 0
+
+
+def _kept(history: Any) -> dict[str, Any] | None:
+    """Which evaluation the saved agent comes from, when the options keep the best one."""
+    if history.best_evaluation is None:
+        return None
+    episode, value = history.best_evaluation
+    return {"after_episode": episode, "mean_evaluation_return": value}
 
 
 def _extra(result: dict[str, Any]) -> str:

@@ -89,6 +89,9 @@ def _draw(
     if evaluations:
         ep, ret = zip(*evaluations, strict=True)
         ax.plot(ep, ret, "s", ms=4, color="tab:purple", label="evaluation (greedy)")
+    kept = getattr(history, "best_evaluation", None)
+    if kept is not None:  # keep_best: the agent that was saved
+        ax.plot(*kept, "*", ms=14, color="tab:red", zorder=5, label="kept agent (best evaluation)")
     ax.set_xlabel("episode")
     ax.set_ylabel("return (sum of rewards per episode)")
     ax.set_title(title)
