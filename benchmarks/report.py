@@ -118,8 +118,17 @@ def _optimum_lines() -> list[str]:
             "| PI on e, kp 0.45 (`AccPIController`) | "
             + " | ".join(f"{p:+.1f}" for p in pi)
             + f" | {np.mean(pi):+.1f} |",
-            "",
         ]
+        search = data.get("acc_policy_search")
+        if search:
+            lines.append(
+                "| best feedback law of [e, ∫e, v_ego] found by direct search (`"
+                + search["command"]
+                + "`) | "
+                + " | ".join(f"{r:+.1f}" for r in search["returns"])
+                + f" | {search['mean']:+.1f} |"
+            )
+        lines.append("")
     return lines
 
 

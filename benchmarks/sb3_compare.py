@@ -121,9 +121,10 @@ COMPARISONS: dict[str, Comparison] = {
         StopRule(260.0, 1),
         600,
         (
-            Learner("rlcourse DDPG", 120_000, "rlcourse-ddpg", {"preset": "acc"}),
-            Learner("SB3 SAC", 60_000, "SAC", ZOO_SAC_PENDULUM),
-            Learner("SB3 TD3", 60_000, "TD3", ZOO_TD3_PENDULUM),
+            # one cap for all: 60 episodes, the budget the SB3 runs could get on this machine
+            Learner("rlcourse DDPG", 36_000, "rlcourse-ddpg", {"preset": "acc"}),
+            Learner("SB3 SAC", 36_000, "SAC", ZOO_SAC_PENDULUM),
+            Learner("SB3 TD3", 36_000, "TD3", ZOO_TD3_PENDULUM),
         ),
         ylim=(-3000.0, 500.0),
     ),

@@ -20,10 +20,16 @@ import numpy as np
 from rlcourse.config import quick_mode
 from rlcourse.training import TrainingHistory, TrainingOptions, evaluate, train
 
-__all__ = ["Task", "TASKS", "get", "names", "ACC_LEAD_STARTS"]
+__all__ = ["Task", "TASKS", "get", "names", "ACC_LEAD_STARTS", "ACC_VALIDATION_STARTS"]
 
 ACC_LEAD_STARTS: tuple[float, ...] = (41.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)
 """Lead-car start positions (m) an ACC agent is judged over; MATLAB's demonstration uses 80 m."""
+ACC_VALIDATION_STARTS: tuple[float, ...] = (
+    *(43.0, 46.0, 53.0, 57.0, 63.0, 67.0),
+    *(73.0, 77.0, 83.0, 87.0, 93.0, 97.0),
+)
+"""Other starts, for choosing the best agent during training, so the judged ones stay unseen:
+two begin in spacing control (as 41 m does; 12% of MATLAB's resets), the rest in speed control."""
 
 
 def _resolve(ref: str) -> Any:
@@ -208,6 +214,18 @@ _PENDULUM_DQN_TUNED = _opts(
 _ACC_MATLAB = _opts(
     max_episodes=5000, max_steps_per_episode=600, stop_criteria="EpisodeReward", stop_value=260.0
 )
+# The tuned ACC run trains a fixed budget and keeps the agent of its best greedy evaluation on
+# the validation starts: MATLAB's rule (one episode ≥ 260) fires only on starts near 41 m, so
+# it says little about the other starts (see notebook 05); it is still reported.
+_ACC_TUNED = _opts(
+    max_episodes=150,
+    max_steps_per_episode=600,
+    stop_criteria=None,
+    evaluation_episodes=len(ACC_VALIDATION_STARTS),
+    evaluation_frequency=2,
+    evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_VALIDATION_STARTS),
+    keep_best=True,
+)
 
 TASKS: dict[str, Task] = {
     task.name: task
@@ -309,6 +327,7 @@ TASKS: dict[str, Task] = {
             options_full=_ACC_MATLAB,
             matlab_rule=("EpisodeReward", 260.0),
             options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
+            preset_options=(("acc", _ACC_TUNED),),
             evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
             stop_value=260.0,
             optimum=108.0,

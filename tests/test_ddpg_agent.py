@@ -19,7 +19,9 @@ from rlcourse.agents.ddpg import (
     ddpg_targets,
 )
 from rlcourse.agents.networks import soft_update
+from rlcourse.baselines import AccPIController
 from rlcourse.exploration import ou_noise_step
+from rlcourse.training import evaluate
 
 ACC_OBS = gym.spaces.Box(-np.inf, np.inf, (3,), np.float32)
 ACC_ACT = gym.spaces.Box(-3.0, 2.0, (1,), np.float32)
@@ -291,24 +293,27 @@ def test_exported_policy_matches_the_actor_with_its_scalings(tmp_path):
 
 
 @pytest.mark.slow
-def test_full_swing_up_meets_matlabs_stop_rule():
-    # seed 1 is the shipped agent's run: 12 000 steps (30 episodes); seed 0 needs > 24 000
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_full_swing_up_meets_matlabs_stop_rule(seed):
+    # measured: 7 200, 8 400 and 9 600 steps (18-24 episodes), greedy -715 to -726
     task = rlcourse.tasks.get("pendulum-ddpg")
-    agent = task.make_agent(seed=1)
+    agent = task.make_agent(seed=seed)
     options = dataclasses.replace(task.options(quick=False), max_episodes=60)
-    history = task.train(agent, options, seed=1, progress=False)
+    history = task.train(agent, options, seed=seed, progress=False)
     assert history.average_rewards[-1] >= -740.0, history.stop_reason  # average of 5 episodes
-    assert history.total_steps <= 20_000  # fewer than SB3 SAC's 20k on this plant
+    assert history.total_steps <= 12_000  # SB3 SAC needed 13 200-16 800 here, TD3 50 000
     assert task.evaluate(agent)["return"] >= -730.0
 
 
 @pytest.mark.slow
 def test_full_acc_run_learns_to_drive():
-    # the shipped run: 60 episodes (~35k steps, ~2 min) reach about -75 over the seven lead
-    # starts; far better than doing nothing (-6000), still below the issue's +50 target
+    # the task's tuned run (150 episodes, keeping the agent of the best validation evaluation)
     task = rlcourse.tasks.get("acc-ddpg")
     agent = task.make_agent(seed=0)
-    options = dataclasses.replace(task.options(quick=False), max_episodes=60)
-    task.train(agent, options, seed=0, progress=False)
+    history = task.train(agent, seed=0, progress=False)
+    assert history.best_evaluation is not None
     result = task.evaluate(agent)
-    assert result["return"] >= -200.0, result
+    assert result["return"] >= -60.0, result  # the earlier white-noise preset reached -75
+    starts = task.evaluation_reset_options
+    pi = evaluate(AccPIController(), task.make_env(), episodes=len(starts), reset_options=starts)
+    assert all(a > b for a, b in zip(result["returns"], pi, strict=True)), (result, pi)

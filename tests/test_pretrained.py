@@ -4,15 +4,18 @@ file is a failure)."""
 import pytest
 
 from rlcourse import pretrained, tasks
+from rlcourse.baselines import AccPIController
 from rlcourse.tasks import ACC_LEAD_STARTS
+from rlcourse.training import evaluate
 
 # name -> the bar on the evaluation return each shipped agent must reach
 TARGETS = {
     "pendulum-dqn": -1100.0,  # MATLAB's DQN stop value
     "pendulum-ddpg": -740.0,  # MATLAB's DDPG stop value
     # ACC, mean over the seven lead starts: the shipped agent must beat the tuned PI
-    # controller on e (bounds.md: mean -175). Issue 3's target (>= 50) is not met yet; it is
-    # the strict xfail below, so the day an agent reaches it the suite says so.
+    # controller on e (bounds.md: mean -175), at every start (test below). Issue 3's target
+    # (>= 50) is not met; it is the strict xfail below, so the day an agent reaches it the
+    # suite says so.
     "acc-ddpg": -175.0,
 }
 ACC_ISSUE_TARGET = 50.0
@@ -41,8 +44,19 @@ def test_manifest_records_how_it_was_made(name):
     assert pretrained.path(name).stat().st_size < 2_000_000  # small enough to ship
 
 
+def test_acc_agent_beats_the_pi_controller_at_every_start():
+    task = tasks.get("acc-ddpg")
+    starts = task.evaluation_reset_options
+    agent_returns = task.evaluate(pretrained.load("acc-ddpg"))["returns"]
+    pi_returns = evaluate(AccPIController(), task.make_env(), episodes=7, reset_options=starts)
+    for start, ours, pi in zip(starts, agent_returns, pi_returns, strict=True):
+        assert ours > pi, (start, ours, pi)
+
+
 @pytest.mark.xfail(
-    strict=True, reason="shipped ACC agent averages -74.6 over the seven starts; target is >= 50"
+    strict=True,
+    reason="shipped ACC agent averages -15.5 over the seven starts (the best feedback law "
+    "found by direct policy search: +18.0); target is >= 50",
 )
 def test_acc_agent_reaches_the_issue_target():
     agent = pretrained.load("acc-ddpg")

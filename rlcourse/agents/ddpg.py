@@ -151,22 +151,34 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
     "pendulum": DDPGConfig(
         actor_hidden=(128, 128),
         critic_hidden=(128, 128),
+        learning_starts=500,
         gradient_steps=2,
-        noise_std=0.3,
-        noise_std_decay=1e-4,
-        noise_std_min=0.05,
+        # OU noise correlated over about 1/θ = 1 s (half a swing), so it explores how to pump;
+        # stationary std σ·√(dt/2θ) ≈ 0.3 N·m at first, ≈ 0.025 by 9k steps (decay 3e-4/step)
+        noise="ou",
+        noise_std=2.0,
+        ou_theta=1.0,
+        noise_std_decay=3e-4,
+        noise_std_min=0.1,
         obs_scale=(1.0, 1.0, 1 / 8),
     ),
     "pendulum-matlab": DDPGConfig(
         actor_hidden=(400, 300), critic_hidden=(400, 300), batch_size=128, **_MATLAB
     ),
+    # ACC: Ornstein-Uhlenbeck noise as in MATLAB (σ smaller, decaying faster). Correlated
+    # noise moves the car's speed by about a m/s for seconds, so the agent sees what braking
+    # in spacing control and pushing in speed control earn; white noise of the same σ is
+    # filtered out by the car's lag and the agent stops exploring (mean −75 instead of −20).
     "acc": DDPGConfig(
+        actor_hidden=(128, 128),
+        critic_hidden=(128, 128),
         grad_clip=1.0,
         learning_starts=2_000,
         warmup_gains=(0.45, 0.0, 0.0),  # warm-up with a proportional controller on e, plus noise
-        noise_std=0.25,
-        noise_std_decay=1e-4,
-        noise_std_min=0.05,
+        noise="ou",
+        noise_std=0.15,
+        noise_std_decay=2e-5,
+        noise_std_min=0.02,
         sample_time=0.1,
         obs_offset=(0.0, 0.0, 25.0),
         obs_scale=(2.0, 0.01, 0.2),
