@@ -168,7 +168,7 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
     # ACC: Ornstein-Uhlenbeck noise as in MATLAB (σ smaller, decaying faster). Correlated
     # noise moves the car's speed by about a m/s for seconds, so the agent sees what braking
     # in spacing control and pushing in speed control earn; white noise of the same σ is
-    # filtered out by the car's lag and the agent stops exploring (mean −75 instead of −20).
+    # filtered out by the car's lag and the agent stops exploring (best mean −72, not −21).
     "acc": DDPGConfig(
         actor_hidden=(128, 128),
         critic_hidden=(128, 128),
