@@ -310,8 +310,8 @@ def test_full_acc_run_learns_to_drive():
     # the task's tuned run (150 episodes, keeping the agent of the best validation evaluation)
     task = rlcourse.tasks.get("acc-ddpg")
     agent = task.make_agent(seed=0)
-    history = task.train(agent, seed=0, progress=False)
-    assert history.best_evaluation is not None
+    history = task.train(agent, task.options(quick=False), seed=0, progress=False)
+    assert history.best_evaluation is not None and history.episodes == 150
     result = task.evaluate(agent)
     assert result["return"] >= -60.0, result  # the earlier white-noise preset reached -75
     starts = task.evaluation_reset_options
