@@ -70,8 +70,8 @@ def batch_returns(net: TanhNetwork, theta: np.ndarray, starts: np.ndarray) -> np
     car = discrete_car(_ENV.ts, _ENV.lag)
     a_d, b_d = np.asarray(car.A), np.asarray(car.B)[:, 0]
     shape = (len(theta), len(starts))
-    ego = np.stack(np.broadcast_arrays(_ENV.x0_ego, _ENV.v0_ego, _ENV.v0_ego), -1)
-    ego = np.broadcast_to(ego, (*shape, 3)).copy()
+    ego = np.zeros((*shape, 3))  # (position, velocity, commanded velocity), as in the env
+    ego[..., 0], ego[..., 1:] = _ENV.x0_ego, _ENV.v0_ego
     lead = np.zeros((*shape, 3))
     lead[..., 0], lead[..., 1:] = starts, _ENV.v0_lead
 

@@ -25,9 +25,8 @@ __all__ = ["Task", "TASKS", "get", "names", "ACC_LEAD_STARTS", "ACC_VALIDATION_S
 ACC_LEAD_STARTS: tuple[float, ...] = (41.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)
 """Lead-car start positions (m) an ACC agent is judged over; MATLAB's demonstration uses 80 m."""
 ACC_VALIDATION_STARTS: tuple[float, ...] = (
-    *(43.0, 46.0, 53.0, 57.0, 63.0, 67.0),
-    *(73.0, 77.0, 83.0, 87.0, 93.0, 97.0),
-)
+    43.0, 46.0, 53.0, 57.0, 63.0, 67.0, 73.0, 77.0, 83.0, 87.0, 93.0, 97.0
+)  # fmt: skip
 """Other starts, for choosing the best agent during training, so the judged ones stay unseen:
 two begin in spacing control (as 41 m does; 12% of MATLAB's resets), the rest in speed control."""
 

@@ -157,9 +157,12 @@ def run(args: argparse.Namespace) -> int:
         f"{task.name}: {history.episodes} episodes, {history.total_steps} steps, "
         f"{history.wall_time:.1f} s ({history.stop_reason})"
     )
-    if history.best_evaluation is not None:
-        episode, value = history.best_evaluation
-        print(f"kept the agent of episode {episode} (best training evaluation, {value:.2f})")
+    kept = manifest["kept_best_evaluation"]
+    if kept is not None:
+        print(
+            f"kept the agent of episode {kept['after_episode']} "
+            f"(best training evaluation, {kept['mean_evaluation_return']:.2f})"
+        )
     print(f"evaluation return: {result['return']:.2f}" + _extra(result))
     print(f"saved {out}, {out.with_suffix('.png')}, {out.with_suffix('.json')}")
     return 0
