@@ -64,12 +64,18 @@ class AccProblem:
         m_x = np.where(mask, h[np.clip(lag, 0, None), 0], 0.0)
         return cls(x0_lead, free[:, 1], free[:, 0], m_v, m_x, lead_states[:, 1], lead_states[:, 0])
 
+    @property
+    def horizon(self) -> int:
+        return len(self.v_lead)
+
     def states(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self.v_free + self.m_v @ u, self.x_free + self.m_x @ u
 
     def errors(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Spacing-control mask (d_rel < d_safe) and e = v_ref − v_ego after each step."""
-        v, x = self.states(u)
+        return self._errors(*self.states(u))
+
+    def _errors(self, v: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         spacing = self.x_lead - x < T_GAP * v + D_DEFAULT
         return spacing, np.where(spacing, np.minimum(self.v_lead, V_SET), V_SET) - v
 
@@ -82,10 +88,9 @@ class AccProblem:
         """The env's return for sequence ``u`` (clipped), with its termination rule."""
         u = np.clip(u, A_MIN, A_MAX)
         v, x = self.states(u)
-        d_rel = self.x_lead - x
-        _, e = self.errors(u)
+        _, e = self._errors(v, x)
         r = -(0.1 * e**2 + u**2) + (e**2 <= BONUS_E2)
-        done = np.nonzero((v < 0) | (d_rel < 0))[0]
+        done = np.nonzero((v < 0) | (self.x_lead - x < 0))[0]
         end = done[0] + 1 if len(done) else len(u)
         return float(np.sum(r[:end]))
 

@@ -28,7 +28,7 @@ high; ``optimum_acc`` re-simulates the final sequence in the env itself.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 import osqp
@@ -80,17 +80,21 @@ class Structure:
     def moves(self, step: int, horizon: int = HORIZON) -> list[Structure]:
         """Every toggle moved by ±step (two toggles that meet cancel: an interval closes)."""
         result = []
-        for field in ("spacing", "bonus"):
-            toggles = getattr(self, field)
+        for name in ("spacing", "bonus"):
+            toggles = getattr(self, name)
             for i, d in itertools.product(range(len(toggles)), (-step, step)):
                 moved = list(toggles)
                 moved[i] = min(max(moved[i] + d, 0), horizon)
                 kept = tuple(k for k in sorted(moved) if moved.count(k) % 2)  # pairs cancel
-                other = self.bonus if field == "spacing" else self.spacing
-                result.append(
-                    Structure(kept, other) if field == "spacing" else Structure(other, kept)
-                )
+                result.append(replace(self, **{name: kept}))
         return result
+
+    def to_json(self) -> dict[str, list[int]]:
+        return {name: list(toggles) for name, toggles in asdict(self).items()}
+
+    @classmethod
+    def from_json(cls, data: dict[str, list[int]]) -> Structure:
+        return cls(tuple(data["spacing"]), tuple(data["bonus"]))
 
 
 class StructureQP:
@@ -104,7 +108,7 @@ class StructureQP:
     """
 
     def __init__(self, problem: AccProblem, penalty: float = PENALTY) -> None:
-        self.problem, self.penalty, n = problem, penalty, len(problem.v_lead)
+        self.problem, self.penalty, n = problem, penalty, problem.horizon
         ad, bd, s0 = car_matrices()
         eye, shift = sp.identity(n, format="csr"), sp.eye(n, k=-1, format="csr")
         zero = sp.csr_matrix((n, n))
@@ -191,11 +195,12 @@ class StructureQP:
 def search(
     problem: AccProblem,
     seeds: tuple[np.ndarray, ...] = (),
-    k1_grid: range = range(0, 560, 20),
+    k1_step: int = 20,
     b0_grid: tuple[int, ...] = (40, 80, 120, 160),
     top: int = 1,
 ) -> tuple[np.ndarray, float, Structure]:
-    """Best structure found: a coarse grid of single switches (k1, b0), and the structures of
+    """Best structure found: a coarse grid of single switches (k1 every ``k1_step`` steps up to
+    40 before the end, b0 in ``b0_grid``), and the structures of
     the ``seeds`` sequences; then from each seed and the ``top`` best, move single toggles by
     20, 10, 5, 2 and 1 steps while that improves the exact return."""
     qp, scores = StructureQP(problem), {}
@@ -205,7 +210,7 @@ def search(
             scores[s] = qp.solve(s)
         return scores[s][1]
 
-    for k1, b0 in itertools.product(k1_grid, b0_grid):
+    for k1, b0 in itertools.product(range(0, problem.horizon - 40, k1_step), b0_grid):
         score(Structure.single(k1, b0))
     starts = [Structure.of(*problem.masks(u)) for u in seeds]
     starts += sorted(scores, key=score, reverse=True)[:top]

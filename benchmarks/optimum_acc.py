@@ -26,7 +26,6 @@ import argparse
 import json
 import math
 import time
-from dataclasses import asdict
 
 import gymnasium as gym
 import numpy as np
@@ -203,15 +202,14 @@ def optimise_start(
         if value > best:
             best_u, best = u, value
     if structures:
-        k1_grid = range(0, HORIZON - 40, k1_step)
-        u, value, found = acc_structure.search(problem, seeds=(best_u,), k1_grid=k1_grid)
+        u, value, found = acc_structure.search(problem, seeds=(best_u,), k1_step=k1_step)
         if value > best:
             best_u, best, structure = u, value, found
     for widen in (0.0, 0.2, 0.0, 0.5, 0.0):
         best_u, best = polish(problem, best_u, widen)
     best_u, best = float32_safe(problem, best_u)
     result = _resimulated(x0_lead, best_u, best)
-    result["structure"] = None if structure is None else asdict(structure)
+    result["structure"] = None if structure is None else structure.to_json()
     return result
 
 
@@ -273,11 +271,7 @@ def main(argv: list[str] | None = None) -> int:
         stored = _stored_starts().get(x0)
         if args.refine and stored is not None:
             planned = stored.get("structure")
-            structure = (
-                None
-                if planned is None
-                else acc_structure.Structure(tuple(planned["spacing"]), tuple(planned["bonus"]))
-            )
+            structure = None if planned is None else acc_structure.Structure.from_json(planned)
             result = refine_start(x0, np.array(stored["actions"]), structure)
             result["structure"] = planned
         else:

@@ -108,7 +108,7 @@ def _optimum_lines() -> list[str]:
             f"| policy | {header} | mean |",
             "|---|" + "---|" * (len(ACC_STARTS) + 1),
             "| best found here (`"
-            + "`; `".join(sorted({r.get("command", OLD_ACC_COMMAND) for r in acc["starts"]}))
+            + "`; `".join(sorted({r["command"] for r in acc["starts"]}))
             + "`) | "
             + " | ".join(f"{b:+.1f}" for b in best)
             + f" | {np.nanmean(best):+.1f} |",
@@ -130,10 +130,6 @@ def _optimum_lines() -> list[str]:
             )
         lines.append("")
     return lines
-
-
-# how the ACC sequences stored before per-start commands were recorded had been found
-OLD_ACC_COMMAND = "python -m benchmarks.optimum_acc && python -m benchmarks.optimum_acc --refine"
 
 
 class _Zero:
