@@ -19,7 +19,7 @@ from typing import Any
 
 from rlcourse.training import TrainingHistory
 
-__all__ = ["FORMAT", "path_for", "save", "load", "pretrained"]
+__all__ = ["FORMAT", "path_for", "save", "load", "to_dict", "from_dict", "pretrained"]
 
 FORMAT = "rlcourse-training-history"
 """Tag stored in every history file, so that another JSON file is refused clearly."""
@@ -54,7 +54,7 @@ def save(history: TrainingHistory, path: str | os.PathLike) -> Path:
         raise TypeError(f"save needs a TrainingHistory, got {type(history).__name__}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    data = {"format": FORMAT, **_plain(history.to_dict())}
+    data = to_dict(history)
     path.write_text(json.dumps(data, indent=1) + "\n")
     return path
 
@@ -70,9 +70,19 @@ def load(path: str | os.PathLike) -> TrainingHistory:
             f"{path} is not an rlcourse training history (no 'format': {FORMAT!r}); "
             "write one with rlcourse.histories.save(history, path)"
         )
+    return from_dict(data, where=str(path))
+
+
+def to_dict(history: TrainingHistory) -> dict[str, Any]:
+    """``history`` as JSON-safe plain data (NaN becomes None), tagged with ``FORMAT``."""
+    return {"format": FORMAT, **_plain(history.to_dict())}
+
+
+def from_dict(data: dict[str, Any], *, where: str = "history") -> TrainingHistory:
+    """The ``TrainingHistory`` stored by :func:`to_dict` (NaN values come back)."""
     unknown = set(data) - _FIELDS - {"format"}
     if unknown:
-        raise ValueError(f"{path}: unknown fields {sorted(unknown)} in the training history")
+        raise ValueError(f"{where}: unknown fields {sorted(unknown)} in the training history")
     evaluations = [(int(ep), _float(ret)) for ep, ret in data.get("evaluations", [])]
     best = data.get("best_evaluation")
     return TrainingHistory(

@@ -14,6 +14,9 @@ from tqdm.auto import tqdm
 __all__ = ["progress_bar"]
 
 
-def progress_bar(total: int, *, enabled: bool = True, desc: str = "training") -> Any:
-    """A bar over ``total`` episodes (``enabled=False``: a silent one with the same methods)."""
-    return tqdm(total=total, disable=not enabled, desc=desc, unit="ep", dynamic_ncols=True)
+def progress_bar(
+    total: int, *, enabled: bool = True, desc: str = "training", unit: str = "ep"
+) -> Any:
+    """A bar over ``total`` episodes, or other ``unit``s (``enabled=False``: a silent one with
+    the same methods)."""
+    return tqdm(total=total, disable=not enabled, desc=desc, unit=unit, dynamic_ncols=True)

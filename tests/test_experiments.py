@@ -1,0 +1,77 @@
+"""Shipped experiments: run over seeds, save, load back, draw, and refuse what is not one."""
+
+import json
+import math
+
+import matplotlib
+import pytest
+
+from rlcourse import experiments
+from rlcourse.plotting.experiments import plot_over_seeds
+from rlcourse.training import TrainingHistory
+
+matplotlib.use("Agg")
+
+
+def _fake_train(offset, seed):
+    rewards = [offset + seed + k for k in range(3 + seed)]
+    history = TrainingHistory(
+        episode_rewards=rewards,
+        average_rewards=rewards,
+        q0=[math.nan] * len(rewards),
+        losses=[0.5] * len(rewards),
+        steps=[10] * len(rewards),
+        elapsed=[0.1] * len(rewards),
+    )
+    return history, offset + 10 * seed
+
+
+def _run(tmp_path):
+    return experiments.run(
+        "toy",
+        {"low": 0.0, "high": 100.0},
+        _fake_train,
+        seeds=(0, 1, 2),
+        description="a toy",
+        command="pytest",
+        out=tmp_path / "toy.json",
+    )
+
+
+def test_run_saves_what_load_reads_back(tmp_path):
+    exp = _run(tmp_path)
+    back = experiments.load(tmp_path / "toy.json")
+    assert back.variants == ["low", "high"] and back.seeds == [0, 1, 2]
+    assert back.final("high") == [100.0, 110.0, 120.0] == exp.final("high")
+    assert back.median("low") == 10.0
+    assert [h.episodes for h in back.histories["low"]] == [3, 4, 5]
+    assert back.final("low", "average_rewards") == [2.0, 4.0, 6.0]
+    assert math.isnan(back.histories["low"][0].q0[0])  # NaN survives JSON
+
+
+def test_unknown_variant_and_foreign_files_are_refused(tmp_path):
+    exp = _run(tmp_path)
+    with pytest.raises(KeyError, match="known: low, high"):
+        exp.final("medium")
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"name": "x"}))
+    with pytest.raises(ValueError, match="not an rlcourse experiment"):
+        experiments.load(other)
+    with pytest.raises(FileNotFoundError, match="shipped experiments"):
+        experiments.load("no-such-experiment")
+    with pytest.raises(ValueError):
+        experiments.load("../escape")
+
+
+def test_every_shipped_experiment_loads_and_names_its_command():
+    for name in experiments.names():
+        exp = experiments.load(name)
+        assert exp.name == name and exp.command and exp.variants
+        assert all(len(v) == len(exp.seeds) for v in exp.evaluations.values())
+
+
+def test_plot_draws_one_median_per_variant(tmp_path):
+    fig = plot_over_seeds(_run(tmp_path), reference=200.0)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels[0].startswith("low (evaluation, median of 3: 10)")
+    assert labels[1].startswith("high") and labels[2] == "best known 200"
