@@ -3,7 +3,7 @@ named in the first line of the message, and bad student code always ends as an A
 
 import pytest
 from check_impls import acc, bad, concepts, ddpg, dqn, pendulum
-from check_impls.harness import first_line, params, run
+from check_impls.harness import assert_fits, first_line, params, run
 
 from rlcourse.checks import EXERCISES
 
@@ -26,6 +26,7 @@ def test_wrong_implementation_is_named(name, fn, symptom):
     assert message is not None, f"{fn.__name__} passed the check"
     assert symptom in first_line(message), message
     assert "hint" in message or "expected" in message or "note" in message
+    assert_fits(message)  # readable in nbgrader's 90-column validator, nothing cut
 
 
 @pytest.mark.parametrize("name", list(CORRECT))
@@ -35,6 +36,7 @@ def test_bad_code_ends_as_assertion(name, bad_fn, symptom, monkeypatch, capsys):
     message, printed = run(name, bad_fn)
     assert message is not None
     assert symptom in first_line(message), message
+    assert_fits(message)
     assert len(printed) < 1000 and len(capsys.readouterr().out) < 1000
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rlcourse.checks
-from rlcourse.checks.feedback import LAST_HINTS
+from rlcourse.checks.feedback import LAST_HINTS, headline
 
 
 def _message(check, fn) -> str:
@@ -52,7 +52,7 @@ CASES = [
 def test_first_hint_teaches_and_the_second_gives_the_fix(capsys, name, fn, mistake, secret, fix):
     check = getattr(rlcourse.checks, f"check_{name}")
     message = _message(check, fn)
-    assert mistake in message.splitlines()[0]  # the known mistake is still named
+    assert mistake in headline(message)  # the known mistake is still named
     hint_text = message.split("  hint", 1)[1]
     assert "eq. 4." in hint_text  # the idea, tied to the lecture's equation
     assert secret not in message  # ... but not the code

@@ -20,7 +20,7 @@ from rlcourse.checks.acc import *  # noqa: F403
 from rlcourse.checks.concepts import *  # noqa: F403
 from rlcourse.checks.ddpg import *  # noqa: F403
 from rlcourse.checks.dqn import *  # noqa: F403
-from rlcourse.checks.feedback import seeded
+from rlcourse.checks.feedback import headline, seeded
 from rlcourse.checks.hints import hint
 from rlcourse.checks.pendulum import *  # noqa: F403
 from rlcourse.checks.registry import EXERCISES, NOTEBOOKS, ExerciseInfo
@@ -53,6 +53,22 @@ def _ordered() -> None:
 _ordered()
 
 
+TABLE_WIDTH = 90
+"""The longest line of the :func:`summary` table (the reason of a failure is shortened)."""
+
+
+def _symptom(detail: str) -> str:
+    """What a check's message says is wrong: its headline without ``Exercise N.M name: ``."""
+    return headline(detail).split(": ", 1)[-1]
+
+
+def _shorten(text: str, width: int) -> str:
+    """``text`` cut to at most ``width`` characters, ending in "…" when it was cut."""
+    if len(text) <= width:
+        return text
+    return text[: max(width - 1, 0)].rstrip() + "…"
+
+
 def solution_or_reference(name: str, fn: Any) -> Callable[..., Any]:
     """``fn`` when it passes its check, else the reference implementation (with one line saying
     so), so the rest of a notebook runs while an exercise is unfinished."""
@@ -65,8 +81,7 @@ def solution_or_reference(name: str, fn: Any) -> Callable[..., Any]:
     if status == "not started":
         state = "is not implemented yet"
     else:
-        why = detail.splitlines()[0].split(": ", 1)[-1]
-        why = why if len(why) <= 70 else why[:69].rstrip() + "…"
+        why = _shorten(_symptom(detail), 70)
         state = f"does not pass its check yet ({why})"
     print(
         f"Exercise {info.number} {name} {state} — using the reference implementation so the "
@@ -92,10 +107,9 @@ def summary(namespace: Mapping[str, Any], notebook: str = "02_dqn") -> dict[str,
         else:
             status, detail = verdict(info.name, fn)
         statuses[info.name] = status
-        why = ""
-        if status != "pass":
-            why = "  " + detail.splitlines()[0].split(": ", 1)[-1][:70]
-        print(f"  {info.number:<4} {info.name:<{width}}  {marks[status]:<14}{why}".rstrip())
+        row = f"  {info.number:<4} {info.name:<{width}}  {marks[status]:<14}"
+        why = "" if status == "pass" else _shorten(_symptom(detail), TABLE_WIDTH - len(row) - 2)
+        print(f"{row}  {why}".rstrip())
     passed = sum(s == "pass" for s in statuses.values())
     points = sum(info.points for info in rows if statuses[info.name] == "pass")
     total = sum(info.points for info in rows)

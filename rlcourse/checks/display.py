@@ -63,14 +63,17 @@ class Result:
         return ("✗ " if self.started else "· ") + self.message
 
     def _repr_html_(self) -> str:
+        from rlcourse.checks.feedback import split_message
+
         colour, background = ("#c62828", "#fdecea") if self.started else ("#757575", "#f5f5f5")
+        head, rest = split_message(self.message)
         return (
             f'<div class="rlcourse-check-failure" style="border-left:5px solid {colour};'
             f'background:{background};padding:6px 10px;margin:2px 0">'
             f'<pre style="margin:0;white-space:pre;overflow-x:auto;color:#212121">'
             f'<b style="color:{colour}">{"✗" if self.started else "·"} '
-            f"{escape(self.message.splitlines()[0])}</b>\n"
-            f"{escape(chr(10).join(self.message.splitlines()[1:]))}</pre></div>"
+            f"{escape(chr(10).join(head))}</b>\n"
+            f"{escape(chr(10).join(rest))}</pre></div>"
         )
 
 
@@ -82,5 +85,7 @@ def show(failure: AssertionError) -> bool:
     from IPython.display import display
 
     message = str(failure).strip() or "the check failed"
-    display(Result(message, started="not implemented yet" not in message.splitlines()[0]))
+    from rlcourse.checks.feedback import headline
+
+    display(Result(message, started="not implemented yet" not in headline(message)))
     return True

@@ -48,10 +48,21 @@ __all__ = [
     "same",
     "as_number",
     "match_variant",
+    "headline",
+    "split_message",
+    "WIDTH",
 ]
 
 RTOL = 1e-5
 ATOL = 1e-6
+
+WIDTH = 83
+"""The longest line of a check message. nbgrader's validator, 90 columns wide, indents each
+line of an error by 4 and cuts what passes column 87; so does nothing here."""
+_SHOWN_AS = "CheckFailure: "  # IPython shows this before the first line (_render_traceback_)
+_FIRST = WIDTH - len(_SHOWN_AS)  # the first line, so that it fits after that prefix
+_HEAD_INDENT = "    "  # a headline's continuation lines (a block's lines start with 2 or 12)
+_BODY = 12  # the column where a block's text starts: "  expected  ..."
 
 
 class CheckFailure(AssertionError):
@@ -64,8 +75,60 @@ class CheckFailure(AssertionError):
     def _render_traceback_(self) -> list[str]:
         """What IPython shows instead of a traceback: the message, none of the checker's
         frames (a traceback of the student's own code is part of the message)."""
-        first, *rest = str(self).splitlines() or [""]
-        return [f"\x1b[1;31m{type(self).__name__}: {first}\x1b[0m", *rest]
+        head, rest = split_message(str(self))
+        head[0] = f"{type(self).__name__}: {head[0]}"
+        return [f"\x1b[1;31m{line}\x1b[0m" for line in head] + rest
+
+
+def split_message(message: str) -> tuple[list[str], list[str]]:
+    """A check message's headline lines (its first line and their continuation lines,
+    indented by 4) and the lines after them (input, expected, got, note, hint)."""
+    lines = str(message).strip("\n").splitlines() or [""]
+    n = 1
+    while n < len(lines) and lines[n].startswith(_HEAD_INDENT) and lines[n][4:5].strip():
+        n += 1
+    return lines[:n], lines[n:]
+
+
+def headline(message: str) -> str:
+    """The first line of a check message, ``Exercise N.M name: <symptom>``, in one piece: a
+    long symptom is wrapped over several lines of the message (see :data:`WIDTH`)."""
+    return " ".join(line.strip() for line in split_message(message)[0]).strip()
+
+
+def _wrap(text: str, width: int, indent: int) -> list[str]:
+    """``text`` (one line) cut at spaces into lines of at most ``width``; the lines after the
+    first start with ``indent`` spaces. A word longer than a line is cut."""
+    if len(text) <= width:
+        return [text]
+    return textwrap.wrap(
+        text,
+        width=width,
+        subsequent_indent=" " * indent,
+        break_long_words=True,
+        break_on_hyphens=False,
+        replace_whitespace=False,
+    ) or [text]
+
+
+def _wrap_headline(text: str) -> list[str]:
+    """``Exercise N.M name: <symptom>`` in lines that fit: the first after IPython's
+    ``CheckFailure: ``, the others indented by 4 (:func:`headline` joins them again)."""
+    options = {"break_on_hyphens": False, "break_long_words": True}
+    first, *more = textwrap.wrap(text, width=_FIRST, **options) or [""]
+    if not more:
+        return [first]
+    indent = {"initial_indent": _HEAD_INDENT, "subsequent_indent": _HEAD_INDENT}
+    return [first, *textwrap.wrap(" ".join(more), width=WIDTH, **options, **indent)]
+
+
+def _fit(line: str) -> list[str]:
+    """A message line longer than :data:`WIDTH` wrapped under its own text: under a block's
+    text column for a block's first line, else under the line's own indentation."""
+    if len(line) <= WIDTH:
+        return [line]
+    lead = len(line) - len(line.lstrip(" "))
+    return _wrap(line, WIDTH, _BODY if lead == 2 else lead)
 
 
 # --------------------------------------------------------------------------- case randomness
@@ -195,34 +258,36 @@ def _fmt_float(x: float) -> str:
     return text if ("." in text or "e" in text or "n" in text) else text + ".0"
 
 
-def _fmt_array(arr: np.ndarray, prefix: str = "") -> str:
-    pad = " " * len(prefix)
+def _fmt_array(arr: np.ndarray, prefix: str = "", width: int = 0, tail: str = "") -> str:
+    """The array's values after ``prefix``, its rows cut to ``width`` columns counting the
+    prefix; then ``tail`` (``) float32 shape (5,)``), on a line of its own if it does not fit."""
+    width = max(width or WIDTH - _BODY, 30)
+    options: dict[str, Any] = {"separator": ", ", "threshold": 60, "max_line_width": width}
     if arr.dtype.kind == "f":
-        return np.array2string(
-            arr,
-            precision=6,
-            floatmode="maxprec",
-            separator=", ",
-            threshold=60,
-            max_line_width=84,
-            prefix=pad,
-        )
-    return np.array2string(arr, separator=", ", threshold=60, max_line_width=84, prefix=pad)
+        options.update(precision=6, floatmode="maxprec")
+    body = np.array2string(arr, prefix=" " * len(prefix), **options)
+    last = len(prefix) + len(body) if "\n" not in body else len(body.rsplit("\n", 1)[1])
+    if not tail or last + len(tail) <= width:
+        return body + tail
+    closing, _, rest = tail.partition(" ")  # ")" stays with the values, the rest goes below
+    return f"{body}{closing}\n{' ' * len(prefix)}{rest}"
 
 
-def fmt(value: Any) -> str:
-    """Format a plain value (or one of our own objects) for a feedback message, rounded."""
+def fmt(value: Any, width: int = WIDTH - _BODY) -> str:
+    """Format a plain value (or one of our own objects) for a feedback message, rounded;
+    arrays and tensors are cut into lines of at most ``width`` columns."""
     if isinstance(value, float | np.floating):
         return _fmt_float(float(value))
     if isinstance(value, bool | int | np.integer | np.bool_ | str) or value is None:
         return repr(value.item() if isinstance(value, np.generic) else value)
     if isinstance(value, np.ndarray):
-        return f"array({_fmt_array(value, 'array(')}) {value.dtype} shape {value.shape}"
+        tail = f") {value.dtype} shape {value.shape}"
+        return f"array({_fmt_array(value, 'array(', width, tail)}"
     if isinstance(value, TensorValue):
         flags = ", requires_grad" if value.requires_grad else ""
         dtype = value.dtype.replace("torch.", "")
-        body = _fmt_array(value.array, "tensor(")
-        return f"tensor({body}) {dtype} shape {value.shape}{flags}"
+        tail = f") {dtype} shape {value.shape}{flags}"
+        return f"tensor({_fmt_array(value.array, 'tensor(', width, tail)}"
     if isinstance(value, ModuleValue):
         shapes = ", ".join(f"{k} {tuple(v.shape)}" for k, v in value.params.items())
         return f"{value.type.rsplit('.', 1)[-1]}({shapes})"
@@ -231,7 +296,8 @@ def fmt(value: Any) -> str:
     if isinstance(value, TransferFunctionValue):
         if len(value.num) == 1 and len(value.num[0]) == 1:
             num, den = value.num[0][0], value.den[0][0]
-            return f"TransferFunction(num={_fmt_array(num)}, den={_fmt_array(den)}, dt={value.dt})"
+            num_den = f"num={_fmt_array(num, width=width)}, den={_fmt_array(den, width=width)}"
+            return f"TransferFunction({num_den}, dt={value.dt})"
         return f"TransferFunction({len(value.num)}×{len(value.num[0])} MIMO)"
     if isinstance(value, StateSpaceValue):
         return f"StateSpace(A {value.A.shape}, dt={value.dt})"
@@ -244,15 +310,17 @@ def fmt(value: Any) -> str:
     if isinstance(value, dict):
         inner = ", ".join(f"{fmt(k)}: {fmt(v)}" for k, v in list(value.items())[:8])
         return "{" + inner + "}"
-    return fmt(to_plain(value))
+    return fmt(to_plain(value), width)
 
 
 def _block(label: str, text: str, wrap: bool = False) -> list[str]:
+    """``  label     text``: the text from column 12 on, a prose ``text`` wrapped to fit
+    :data:`WIDTH` (other lines that do not fit are wrapped by ``Check.fail``)."""
     if wrap:
-        lines = textwrap.wrap(text, width=86) or [""]
+        lines = textwrap.wrap(text, width=WIDTH - _BODY, break_on_hyphens=False) or [""]
     else:
         lines = text.splitlines() or [""]
-    pad = " " * 12
+    pad = " " * _BODY
     out = [f"  {label:<10}{lines[0]}"]
     out += [pad + line for line in lines[1:]]
     return out
@@ -349,13 +417,15 @@ class Check:
         show_got: bool = True,
     ) -> NoReturn:
         """Raise the AssertionError: symptom, input, expected, got, hint (each optional)."""
-        lines = [f"{self.label}: {symptom}"]
+        lines = _wrap_headline(f"{self.label}: {symptom}")
         if inputs:
             width = max(len(k) for k in inputs)
+            room = WIDTH - _BODY - width - 3  # the columns right of "name = "
             rows = []
             for k, v in inputs.items():
-                shown = _fmt_input(v).splitlines() or [""]
-                rows.append(f"{k:<{width}} = {shown[0]}")
+                shown = _fmt_input(v, room).splitlines() or [""]
+                first = f"{k:<{width}} = {shown[0]}"
+                rows += _wrap(first, WIDTH - _BODY, width + 3)
                 rows += [" " * (width + 3) + more for more in shown[1:]]
             lines += _block("input", "\n".join(rows))
         if show_expected and expected is not None:
@@ -368,9 +438,12 @@ class Check:
             lines += _block("hint", hint, wrap=True)
             if isinstance(hint, Hint):
                 ask = f'rlcourse.checks.hint("{self.name}", 2)'
-                lines += _block("", f"still stuck? {ask} shows the exact fix")
+                still = f"still stuck? {ask} shows the exact fix"
+                if _BODY + len(still) > WIDTH:  # the call stays whole, to copy
+                    still = f"still stuck? this shows the exact fix:\n{ask}"
+                lines += _block("", still)
         LAST_HINTS[self.name] = hint
-        raise CheckFailure("\n".join(lines), symptom)
+        raise CheckFailure("\n".join(fitted for line in lines for fitted in _fit(line)), symptom)
 
     def passed(self, detail: str | None = None) -> None:
         """Print the one success line."""
@@ -572,10 +645,10 @@ class Check:
             )
 
 
-def _fmt_input(value: Any) -> str:
+def _fmt_input(value: Any, width: int = WIDTH - _BODY) -> str:
     if isinstance(value, str):
         return repr(value)
-    return fmt(value)
+    return fmt(value, max(width, 30))
 
 
 def _tail(tb: str, lines: int = 3) -> str:

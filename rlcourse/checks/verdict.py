@@ -8,7 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from rlcourse.checks.display import raising
-from rlcourse.checks.feedback import seeded
+from rlcourse.checks.feedback import headline, seeded
 from rlcourse.checks.registry import EXERCISES
 
 __all__ = ["VERDICTS", "verdict"]
@@ -42,7 +42,7 @@ def verdict(
             check(fn)
     except AssertionError as exc:
         message = str(exc).strip() or "the check failed"
-        started = "not implemented yet" not in message.splitlines()[0]
+        started = "not implemented yet" not in headline(message)
         return ("fail" if started else "not started"), message
     except Exception as exc:  # noqa: BLE001 - a check that crashes must not crash its caller
         return "error", f"check_{name} raised {exc!r}"

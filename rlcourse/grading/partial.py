@@ -47,6 +47,8 @@ def partial_points(partial: Mapping[str, float], status: str, message: str) -> t
     """(points, the mistake they are for) of a non-passing exercise; (0, "") by default."""
     if status != "fail" or not partial:
         return 0.0, ""
-    first = next((line for line in message.splitlines() if line.strip()), "").lower()
+    from rlcourse.checks.feedback import headline
+
+    first = headline(message).lower()  # a long first line is wrapped in the message
     found = [(points, m) for m, points in partial.items() if m.lower() in first]
     return max(found) if found else (0.0, "")

@@ -45,7 +45,10 @@ __all__ = ["grade_submission"]
 
 
 def _first_line(text: str, limit: int = 160) -> str:
-    line = next((x.strip() for x in str(text).splitlines() if x.strip()), "")
+    """The message's first line (a check's wrapped headline in one piece), at most ``limit``."""
+    from rlcourse.checks.feedback import headline
+
+    line = headline(text)
     return line if len(line) <= limit else line[: limit - 1] + "…"
 
 

@@ -33,7 +33,9 @@ SANDBOX = "auto"
 
 
 def _first_line(text: str) -> str:
-    return next((line.strip() for line in text.splitlines() if line.strip()), "")
+    from rlcourse.checks.feedback import headline
+
+    return headline(text)
 
 
 def results_document(

@@ -6,6 +6,7 @@ import contextlib
 import io
 
 import rlcourse.checks as checks
+from rlcourse.checks.feedback import headline
 
 
 def run(name: str, fn) -> tuple[str | None, str]:
@@ -21,7 +22,8 @@ def run(name: str, fn) -> tuple[str | None, str]:
 
 
 def first_line(message: str) -> str:
-    return message.splitlines()[0]
+    """The message's first line; a long one is wrapped over several lines of the message."""
+    return headline(message)
 
 
 def params(table: dict) -> list:
@@ -40,3 +42,14 @@ def params(table: dict) -> list:
                 )
             )
     return out
+
+
+def assert_fits(message: str) -> None:
+    """Every line of a check message fits nbgrader's validator uncut (``feedback.WIDTH``),
+    the first one also after the ``CheckFailure: `` that IPython writes before it."""
+    from rlcourse.checks.feedback import WIDTH
+
+    lines = message.splitlines()
+    too_long = [line for line in lines if len(line) > WIDTH]
+    assert not too_long, f"lines longer than {WIDTH} columns: {too_long}"
+    assert len("CheckFailure: " + lines[0]) <= WIDTH, lines[0]
