@@ -146,6 +146,14 @@ def test_collect_refuses_bad_input(tmp_path: Path, course: Path) -> None:
     export.write_bytes(moodle_export())
     with pytest.raises(FileExistsError, match="not empty"):
         collect(export, "moodle", full, course)
+    # the other LMS's zip: said so, and nothing is written
+    with pytest.raises(ValueError, match="follow Moodle's: use --lms moodle"):
+        collect(export, "canvas", tmp_path / "c", course)
+    canvas = tmp_path / "c.zip"
+    canvas.write_bytes(canvas_export())
+    with pytest.raises(ValueError, match="follow Canvas's: use --lms canvas"):
+        collect(canvas, "moodle", tmp_path / "c", course)
+    assert not (tmp_path / "c").exists()
 
 
 def _gradebook(path: Path, rows: list[dict[str, str]]) -> Path:

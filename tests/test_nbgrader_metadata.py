@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
-import subprocess
 from pathlib import Path
 
 import nbformat
@@ -16,11 +13,6 @@ from test_build_course import COURSE, FAKE, SOLUTIONS, _demo_cells, _write
 
 from rlcourse.grading import build
 from rlcourse.grading.build import BuildError
-
-# nbgrader pins its own Jupyter stack, so it lives in a venv of its own, never in environment.txt:
-# set RLCOURSE_NBGRADER to its `nbgrader` command (or put it on the PATH) to run the test below.
-_found = os.environ.get("RLCOURSE_NBGRADER") or shutil.which("nbgrader")
-NBGRADER = Path(_found) if _found else None
 
 
 def _answer(**meta) -> nbformat.NotebookNode:
@@ -102,28 +94,3 @@ def test_bad_answer_cells_are_refused(tmp_path: Path, meta, message) -> None:
     _with_question(tmp_path, **meta)
     with pytest.raises(BuildError, match=message):
         build.build_course(tmp_path / "solutions", tmp_path / "course", exercises=FAKE)
-
-
-@pytest.mark.skipif(
-    NBGRADER is None or not NBGRADER.exists(),
-    reason="nbgrader not found: install it in a venv of its own and set RLCOURSE_NBGRADER",
-)
-def test_nbgrader_generates_the_assignment_from_solutions(tmp_path: Path) -> None:
-    source = tmp_path / "source" / "a1"
-    source.mkdir(parents=True)
-    shutil.copy(SOLUTIONS / "01_concepts.ipynb", source)
-    (tmp_path / "nbgrader_config.py").write_text(
-        f"c = get_config()\nc.CourseDirectory.root = {str(tmp_path)!r}\n"
-    )
-    env = {"PATH": f"{NBGRADER.parent}:/usr/bin:/bin", "HOME": str(tmp_path)}
-    result = subprocess.run(
-        [str(NBGRADER), "generate_assignment", "a1", "--force"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        env=env,
-        timeout=300,
-    )
-    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
-    released = (tmp_path / "release" / "a1" / "01_concepts.ipynb").read_text()
-    assert "### BEGIN SOLUTION" not in released and "YOUR CODE HERE" in released

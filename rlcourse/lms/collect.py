@@ -233,6 +233,17 @@ def _free(folder: Path, name: str) -> Path:
     return target
 
 
+def _no_student_fits(export: Path, lms: str, members: list) -> str:
+    """Why an export none of whose files names a student cannot be collected: often the
+    other LMS's zip."""
+    said = f"no file in {export.name} follows {lms.capitalize()}'s export naming"
+    for other in LMSES:
+        fits = sum(bool(_attribute(other, info, data).student_id) for info, data in members)
+        if other != lms and fits:
+            return f"{said}, but {fits} follow {other.capitalize()}'s: use --lms {other}"
+    return f"{said}; give the zip of the assignment's download-all-submissions, as the LMS made it"
+
+
 def collect(
     export: str | Path, lms: str, out: str | Path, course_dir: str | Path = "course"
 ) -> Collected:
@@ -246,6 +257,8 @@ def collect(
     members = _read_export(Path(export))
     result = Collected()
     entries = [_attribute(lms, info, data) for info, data in members]
+    if entries and not any(e.student_id for e in entries):
+        raise ValueError(_no_student_fits(Path(export), lms, members))
     too_big = {
         e.member
         for (info, _), e in zip(members, entries, strict=True)

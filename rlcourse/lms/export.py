@@ -50,15 +50,18 @@ def _fmt(x: float) -> str:
     return f"{round(x, 4):g}"
 
 
-def _course_max(course_dir: Path) -> dict[str, float]:
+def _course_max(course_dir: Path) -> tuple[dict[str, float], dict[str, list[str]]]:
+    """Points per notebook (exercises and questions marked by hand), and its questions."""
     from rlcourse.grading.manual import course_questions
     from rlcourse.grading.restore import load_course
 
     course = load_course(course_dir)
     top = {name: float(sum(ex.points for ex in nb.exercises)) for name, nb in course.items()}
+    questions: dict[str, list[str]] = {}
     for q in course_questions(course_dir).values():
         top[q.notebook] = top.get(q.notebook, 0.0) + q.points
-    return top
+        questions.setdefault(q.notebook, []).append(q.question)
+    return top, questions
 
 
 def student_totals(
@@ -68,7 +71,7 @@ def student_totals(
     notebooks: list[str] | None = None,
 ) -> tuple[dict[str, StudentTotal], list[str]]:
     """Per student folder: points, maximum and feedback lines; and warnings for the user."""
-    top = _course_max(Path(course_dir))
+    top, questions = _course_max(Path(course_dir))
     with open(gradebook, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     if rows and not {"student", "notebook", "status", "points"} <= set(rows[0]):
@@ -79,6 +82,7 @@ def student_totals(
         raise ValueError(f"unknown notebook(s) {', '.join(unknown)}; the course has {sorted(top)}")
     totals = {s: StudentTotal(max_points=sum(top[n] for n in chosen)) for s in students}
     warnings = []
+    unmarked = 0
     seen: dict[str, set[str]] = {}
     for row in rows:
         student, notebook = row["student"], row["notebook"]
@@ -99,11 +103,22 @@ def student_totals(
             line += f". {row['reasons']}"
         if row.get("manual_comments"):
             line += f". Marked by hand: {row['manual_comments']}"
+        waiting = [q for q in questions.get(notebook, []) if not (row.get(f"Q{q}") or "").strip()]
+        if waiting and row["status"] != "invalid":
+            line += f". Not marked yet (0 for now): {', '.join(waiting)}"
+            unmarked += len(waiting)
         total.feedback.append(line)
     for student, total in totals.items():
         for notebook in chosen:
             if notebook not in seen.get(student, set()):
                 total.feedback.append(f"{notebook}: not handed in (0/{_fmt(top[notebook])})")
+    if unmarked:
+        from rlcourse.grading.manual import review_path
+
+        warnings.append(
+            f"{unmarked} answer(s) to mark by hand have no mark yet and count 0: fill in "
+            f"{review_path(gradebook) / 'marks.csv'} and pass it with --manual"
+        )
     return totals, warnings
 
 
