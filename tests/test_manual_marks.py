@@ -76,6 +76,18 @@ def test_review_page_puts_every_answer_side_by_side(tmp_path: Path, course: Path
         ("ben", QUESTION, "2"),
         ("cy", QUESTION, "2"),
     ]
+    # grading again (`grade --manual grades_answers/marks.csv`) keeps the marks entered there
+    rows = [
+        ("ana", "2", "clear"),
+        ("ben", "", ""),
+        ("cy", "0", "no answer cell"),
+        ("gone", "1", ""),
+    ]
+    _marks(written[-1], rows)
+    write_review(klass, course, tmp_path / "review")
+    with open(written[-1], newline="", encoding="utf-8") as f:
+        again = [(r["student"], r["points"], r["comment"]) for r in csv.DictReader(f)]
+    assert again == rows  # a mark of a student no longer in the class is kept too
 
 
 def _marks(path: Path, rows: list[tuple[str, str, str]]) -> Path:

@@ -161,14 +161,37 @@ def write_review(submissions: str | Path, course_dir: str | Path, folder: str | 
         path.write_text("\n".join(lines), encoding="utf-8")
         written.append(path)
     template = folder / "marks.csv"
+    given = _marks_given(template)  # grading again keeps the marks already entered
     with open(template, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f)
         writer.writerow(["student", "notebook", "question", "points", "max_points", "comment"])
         for qid, q in sorted(questions.items()):
             for student, _ in answers[qid]:
-                writer.writerow([student, q.notebook, qid, "", f"{q.points:g}", ""])
+                points, comment = given.pop((student, qid), ("", ""))
+                writer.writerow([student, q.notebook, qid, points, f"{q.points:g}", comment])
+        for (student, qid), (points, comment) in sorted(given.items()):  # kept, never dropped
+            notebook = questions[qid].notebook if qid in questions else ""
+            top = f"{questions[qid].points:g}" if qid in questions else ""
+            writer.writerow([student, notebook, qid, points, top, comment])
     written.append(template)
     return written
+
+
+def _marks_given(path: Path) -> dict[tuple[str, str], tuple[str, str]]:
+    """(student, question) → (points, comment) of the rows of an earlier ``marks.csv`` that
+    hold a mark or a comment; nothing if there is none."""
+    if not path.is_file():
+        return {}
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    return {
+        (row.get("student") or "", row.get("question") or ""): (
+            (row.get("points") or "").strip(),
+            (row.get("comment") or "").strip(),
+        )
+        for row in rows
+        if (row.get("points") or "").strip() or (row.get("comment") or "").strip()
+    }
 
 
 def read_marks(
