@@ -80,11 +80,9 @@ def _without_use_cells(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
     return nb
 
 
-@pytest.fixture(scope="module")
-def course(tmp_path_factory: pytest.TempPathFactory) -> dict:
-    if NBGRADER is None:
-        pytest.skip("the nbgrader command is not on the PATH: pip install -r environment.txt")
-    root = tmp_path_factory.mktemp("nbgrader")
+def _course(root: Path) -> dict:
+    """The course in ``root``: released, four submissions autograded by nbgrader and graded by
+    ``rlcourse grade``; their points by both."""
     exchange = root / "exchange"
     exchange.mkdir()
     exchange.chmod(0o777)  # nbgrader's exchange must be writable by everyone
@@ -153,36 +151,48 @@ def _rlcourse_points(row: dict[str, str], points: dict[str, float]) -> dict[str,
     return {name: points[name] if status[name] == "pass" else 0.0 for name in points}
 
 
-def test_the_released_notebook_has_no_solution(course: dict) -> None:
+def test_an_nbgrader_course_made_from_solutions(tmp_path: Path) -> None:
+    """One test, so that pytest-xdist never runs the course twice on two workers."""
+    if NBGRADER is None:
+        pytest.skip("the nbgrader command is not on the PATH: pip install -r environment.txt")
+    course = _course(tmp_path)
+    _the_released_notebook_has_no_solution(course)
+    for student in ("honest", "blank", "wrong"):
+        _nbgrader_gives_the_points_rlcourse_grade_gives(course, student)
+    _a_check_patched_in_the_exercise_cell_passes_in_nbgrader_only(course)
+    _validate_shows_the_message_uncut_and_feedback_carries_it(course)
+
+
+def _the_released_notebook_has_no_solution(course: dict) -> None:
     released = course["released"].read_text()
     assert "### BEGIN SOLUTION" not in released and "YOUR CODE HERE" in released
     outbound = course["root"] / "exchange" / "rl" / "outbound" / ASSIGNMENT / f"{NOTEBOOK}.ipynb"
     assert outbound.read_text() == released
 
 
-@pytest.mark.parametrize("student", ["honest", "blank", "wrong"])
-def test_nbgrader_gives_the_points_rlcourse_grade_gives(course: dict, student: str) -> None:
+def _nbgrader_gives_the_points_rlcourse_grade_gives(course: dict, student: str) -> None:
     points = _exercises()
     by_nbgrader = course["nbgrader"][student]
-    assert set(by_nbgrader) == set(points)
+    assert set(by_nbgrader) == set(points), student
     expected = {
         "honest": sum(points.values()),
         "blank": 0,
         "wrong": sum(points.values()) - points[BROKEN],
     }[student]
     row = course["rlcourse"][student]
-    assert float(row["points"]) == expected and sum(by_nbgrader.values()) == expected
-    assert by_nbgrader == _rlcourse_points(row, points)
+    assert float(row["points"]) == expected, (student, row)
+    assert sum(by_nbgrader.values()) == expected, (student, by_nbgrader)
+    assert by_nbgrader == _rlcourse_points(row, points), student
 
 
-def test_a_check_patched_in_the_exercise_cell_passes_in_nbgrader_only(course: dict) -> None:
+def _a_check_patched_in_the_exercise_cell_passes_in_nbgrader_only(course: dict) -> None:
     points = _exercises()
     assert course["nbgrader"]["patched"][BROKEN] == points[BROKEN]  # in-kernel: fooled
     row = course["rlcourse"]["patched"]
     assert row[f"1.2 {BROKEN}"] != "pass" and float(row["points"]) < sum(points.values())
 
 
-def test_validate_shows_the_message_uncut_and_feedback_carries_it(course: dict) -> None:
+def _validate_shows_the_message_uncut_and_feedback_carries_it(course: dict) -> None:
     root = course["root"]
     wrong = root / "submitted" / "wrong" / ASSIGNMENT / f"{NOTEBOOK}.ipynb"
     honest = root / "submitted" / "honest" / ASSIGNMENT / f"{NOTEBOOK}.ipynb"
