@@ -78,7 +78,8 @@ def test_zip_holds_what_gradescope_runs(autograder: Path) -> None:
     assert modes["setup.sh"] & stat.S_IXUSR and modes["run_autograder"] & stat.S_IXUSR
     assert "-e ." not in requirements and "torch" not in requirements
     assert "nbclient==" in requirements and "pytest-xdist==" in requirements
-    assert "jupyterlab" not in requirements and "nbgrader" not in requirements
+    for tool in ("jupyterlab", "ruff", "playwright", "nbgrader"):
+        assert tool not in requirements
     assert "torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu" in setup
     assert "bubblewrap" in setup
     assert config["notebooks"] == [NB] and config["settings"] == {"cell_timeout": 20.0}

@@ -58,7 +58,7 @@ ATOL = 1e-6
 
 WIDTH = 83
 """The longest line of a check message. nbgrader's validator, 90 columns wide, indents each
-line of an error by 4 and cuts what passes column 87; so does nothing here."""
+line of an error by 4 and cuts what passes column 87: no line of a message reaches that."""
 _SHOWN_AS = "CheckFailure: "  # IPython shows this before the first line (_render_traceback_)
 _FIRST = WIDTH - len(_SHOWN_AS)  # the first line, so that it fits after that prefix
 _HEAD_INDENT = "    "  # a headline's continuation lines (a block's lines start with 2 or 12)

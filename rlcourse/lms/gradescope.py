@@ -31,8 +31,8 @@ __all__ = ["build_autograder"]
 REPO = Path(__file__).resolve().parents[2]
 VISIBILITIES = ("visible", "hidden", "after_due_date", "after_published")
 PACKAGE_SUFFIXES = {".py", ".json", ".pt", ".npz", ".png"}
-# editing, linting and grading with nbgrader: the autograder needs none of them
-NOT_IN_IMAGE = ("jupyterlab", "ruff", "nbgrader")
+# editing, linting, the browser test and grading with nbgrader: the autograder needs none
+NOT_IN_IMAGE = ("jupyterlab", "ruff", "playwright", "nbgrader")
 
 SETUP_SH = """#!/usr/bin/env bash
 # Gradescope runs this once, as root, when it builds the autograder image.
