@@ -189,9 +189,14 @@ def test_export_moodle_worksheet_and_canvas_gradebook(tmp_path: Path, course: Pa
         ],
     )
     out = tmp_path / "moodle.csv"
-    export_grades(book, "moodle", out, roster=moodle / "students.csv", course_dir=course)
+    warnings = export_grades(book, "moodle", out, roster=moodle / "students.csv", course_dir=course)
+    # question 1.5 is marked by hand and nobody has a mark yet: each student and the user are told
+    assert any("3 answer(s) to mark by hand have no mark yet" in w for w in warnings), warnings
+    assert any("grades_answers/marks.csv" in w for w in warnings), warnings
     with open(out, newline="", encoding="utf-8") as f:
         rows = {r["Identifier"]: r for r in csv.DictReader(f)}
+    assert "Not marked yet (0 for now): 1.5" in rows["Participant 101"]["Feedback comments"]
+    assert "Not marked yet" not in rows["Participant 105"]["Feedback comments"]  # nothing in
     assert set(rows) == {f"Participant {n}" for n in range(101, 107)}
     zoe = rows["Participant 101"]
     assert (zoe["Full name"], zoe["Grade"], zoe["Maximum Grade"]) == ("Zoë Ångström", "5", "7")
