@@ -17,6 +17,8 @@ CONTRACT = {
         "epsilon_greedy",
         "q_learning_update",
         "sarsa_update",
+        "predict_greedy_frequency",
+        "predict_cliff_paths",
     ],
     "02_dqn": ["decay_epsilon", "dqn_targets", "dqn_loss", "soft_update"],
     "03_ddpg": ["discounted_returns", "ddpg_targets", "critic_loss", "actor_loss", "ou_noise_step"],

@@ -1,4 +1,6 @@
-"""Checks for notebook 01_concepts: policy, rewards, ε-greedy, tabular TD updates."""
+"""Checks for notebook 01_concepts: policy, rewards, ε-greedy, tabular TD updates, and the
+notebook's two checked predictions (how often ε-greedy picks the greedy action; which path the
+greedy Q-learning and SARSA agents take on CliffWalking)."""
 
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ from rlcourse.checks.feedback import (
     scalar_cases,
     to_plain,
 )
+from rlcourse.checks.questions import expect_choice, expect_number
 from rlcourse.checks.registry import exercise
 from rlcourse.checks.values import GeneratorValue, TensorValue
 from rlcourse.envs.vacuum_model import vacuum_policy
@@ -31,6 +34,8 @@ __all__ = [
     "check_epsilon_greedy",
     "check_q_learning_update",
     "check_sarsa_update",
+    "check_predict_greedy_frequency",
+    "check_predict_cliff_paths",
 ]
 
 # Statistical tests accept a frequency within Z_TOL binomial standard deviations of its
@@ -747,3 +752,77 @@ def check_q_learning_update(fn: Any) -> None:
 def check_sarsa_update(fn: Any) -> None:
     """Check ``sarsa_update(Q, s, a, r, s_next, a_next, terminated, alpha, gamma) -> None``."""
     _check_td(Check("sarsa_update", fn), sarsa_update, sarsa=True)
+
+
+# --------------------------------------------------------------------------- 1.7, 1.8 predictions
+
+GREEDY_FREQUENCY_SETTING = {"n_actions": 4, "epsilon": 0.2}
+"""The setting of prediction 1.7: four actions, one of them greedy, ε = 0.2."""
+
+
+def greedy_frequency() -> float:
+    """The answer to 1.7: P(A = greedy action) under eq. 4.1, exploiting or exploring onto it."""
+    eps, n = GREEDY_FREQUENCY_SETTING["epsilon"], GREEDY_FREQUENCY_SETTING["n_actions"]
+    return (1.0 - eps) + eps / n  # exploit (1 − ε), or explore (ε) and draw it (1/n)
+
+
+@exercise(
+    "predict_greedy_frequency",
+    "01_concepts",
+    "1.7",
+    "Predict how often ε-greedy picks the greedy action",
+    greedy_frequency,
+)
+def check_predict_greedy_frequency(fn: Any) -> None:
+    """Check ``predict_greedy_frequency() -> float``: the exact probability, not a sample's."""
+    c = Check("predict_greedy_frequency", fn)
+    expect_number(
+        c,
+        greedy_frequency(),
+        atol=0.005,  # a frequency copied from 20 000 draws (σ ≈ 0.0025) passes, 1 − ε does not
+        hint="eq. 4.1 has two branches, and the greedy action can come out of both. 1 − ε "
+        "counts only the draws that exploit; the exploring draws pick uniformly among ALL "
+        "four actions, the greedy one included. Add the two ways, and give a fraction between "
+        "0 and 1, not a percentage.",
+    )
+
+
+CLIFF_PATH_CHOICES = {
+    "a": "both walk along the cliff edge, the shortest path",
+    "b": "Q-learning walks along the cliff edge, SARSA takes a longer path further from it",
+    "c": "SARSA walks along the cliff edge, Q-learning takes a longer path further from it",
+    "d": "both take the same longer path, away from the cliff",
+}
+"""Prediction 1.8: the greedy paths after training with a constant ε = 0.1."""
+
+_CLIFF_WHY_NOT = {
+    "a": "both agents are paid for short paths, but their targets differ. SARSA bootstraps "
+    "from the action a' its ε-greedy policy really takes next, random ones included. In a "
+    "cell next to the cliff, what does a random step cost, and which agent's Q values "
+    "remember it?",
+    "c": "the max in Q-learning's target can look like the cautious choice, but it assumes the "
+    "best action is taken next, so the random steps into the cliff never enter its values. "
+    "Which of the two targets counts the cost of exploring?",
+    "d": "SARSA does price the random falls into its values. Q-learning's target, max over the "
+    "next actions, learns the values of the greedy policy, as if it never explored. Does the "
+    "greedy policy itself ever step into the cliff from the edge?",
+}
+
+
+def cliff_paths() -> str:
+    """The answer to 1.8: off-policy Q-learning learns the greedy policy's (edge) path, while
+    on-policy SARSA learns the values of its ε-greedy policy, falls included (safe path)."""
+    return "b"
+
+
+@exercise(
+    "predict_cliff_paths",
+    "01_concepts",
+    "1.8",
+    "Predict the greedy paths of Q-learning and SARSA",
+    cliff_paths,
+)
+def check_predict_cliff_paths(fn: Any) -> None:
+    """Check ``predict_cliff_paths() -> str``, one of ``CLIFF_PATH_CHOICES``."""
+    c = Check("predict_cliff_paths", fn)
+    expect_choice(c, CLIFF_PATH_CHOICES, cliff_paths(), _CLIFF_WHY_NOT)

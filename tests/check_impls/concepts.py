@@ -375,6 +375,86 @@ def sa_wrong_state(Q, s, a, r, s_next, a_next, terminated, alpha, gamma):
     Q[s, a] += alpha * (r + (0 if terminated else gamma * Q[s, a_next]) - Q[s, a])
 
 
+
+# --------------------------------------------------------------------------- predictions 1.7, 1.8
+
+
+def gf_ok():
+    return 0.85
+
+
+def gf_ok_formula():
+    epsilon, n_actions = 0.2, 4
+    return 1 - epsilon + epsilon / n_actions
+
+
+def gf_ok_numpy():
+    return np.float64(0.8) + np.float64(0.05)
+
+
+def gf_ok_measured():
+    return 0.8497  # read off the 20 000 draws: within the sampling error
+
+
+def gf_exploit_only():
+    return 0.8  # 1 − ε: forgets that exploring can draw the greedy action
+
+
+def gf_epsilon():
+    return 0.2
+
+
+def gf_share_of_other():
+    return 0.05
+
+
+def gf_percent():
+    return 85
+
+
+def gf_string():
+    return "0.85"
+
+
+def gf_tensor_pair():
+    return torch.tensor([0.85, 0.05])
+
+
+def cp_ok():
+    return "b"
+
+
+def cp_ok_upper():
+    return " B "
+
+
+def cp_ok_numpy_str():
+    return np.str_("b")
+
+
+def cp_both_edge():
+    return "a"
+
+
+def cp_reversed():
+    return "c"
+
+
+def cp_both_safe():
+    return "d"
+
+
+def cp_not_a_choice():
+    return "e"
+
+
+def cp_description():
+    return "Q-learning on the edge"
+
+
+def cp_index():
+    return 1
+
 CORRECT = {
     "vacuum_policy": [vac_ok_basic, vac_ok_choice, vac_ok_scaled, vac_ok_array_angle],
     "quadratic_reward": [qr_ok, qr_ok_numpy, qr_ok_mult, qr_ok_torch],
@@ -382,6 +462,8 @@ CORRECT = {
     "epsilon_greedy": [eg_ok, eg_ok_random_ties, eg_ok_loop, eg_ok_tensor],
     "q_learning_update": [ql_ok, ql_ok_blend, ql_ok_loop],
     "sarsa_update": [sa_ok, sa_ok_blend, sa_ok_np],
+    "predict_greedy_frequency": [gf_ok, gf_ok_formula, gf_ok_numpy, gf_ok_measured],
+    "predict_cliff_paths": [cp_ok, cp_ok_upper, cp_ok_numpy_str],
 }
 
 WRONG = {
@@ -443,5 +525,21 @@ WRONG = {
         (sa_no_alpha, "ignores the learning rate α"),
         (sa_not_in_place, "did not change Q in place"),
         (sa_wrong_state, "uses Q[s, a_next]"),
+    ],
+    "predict_greedy_frequency": [
+        (gf_exploit_only, "0.8 is not the value"),
+        (gf_epsilon, "0.2 is not the value"),
+        (gf_share_of_other, "0.05 is not the value"),
+        (gf_percent, "85.0 is not the value"),
+        (gf_string, "returned a str"),
+        (gf_tensor_pair, "expected a single number"),
+    ],
+    "predict_cliff_paths": [
+        (cp_both_edge, '"a" (both walk along the cliff edge'),
+        (cp_reversed, '"c" (SARSA walks along the cliff edge'),
+        (cp_both_safe, '"d" (both take the same longer path'),
+        (cp_not_a_choice, "'e' is not one of the choices"),
+        (cp_description, "is not one of the choices"),
+        (cp_index, "expected one of the choices as a string"),
     ],
 }
