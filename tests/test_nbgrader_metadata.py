@@ -81,7 +81,7 @@ def test_answer_cells_get_placeholder_and_manual_grading_metadata(tmp_path: Path
     assert cell.metadata["rlcourse"] == {"role": "answer", "question": "1.3", "points": 2}
     assert cell.metadata["nbgrader"] == {
         "grade": True,
-        "grade_id": "answer_1.3",
+        "grade_id": "answer_1_3",
         "locked": False,
         "points": 2,
         "schema_version": 3,

@@ -41,9 +41,11 @@ Metadata written to ``course/`` (contract, read by the grader)
 - written-answer cells (markdown, marked in ``solutions/`` with ``{"role": "answer",
   "question": "3.1", "points": 2}``, optionally ``"placeholder"``): ``metadata["rlcourse"]``
   ``{"role": "answer", "question": ..., "points": ...}`` and nbgrader's manually graded
-  answer ``{"grade": true, "grade_id": "answer_<question>", "locked": false, "points": P,
-  "solution": true, "task": false, "schema_version": 3}``; the solution's model answer is
-  replaced by the placeholder (default ``*Write your answer here.*``).
+  answer ``{"grade": true, "grade_id": "answer_3_1", "locked": false, "points": P,
+  "solution": true, "task": false, "schema_version": 3}`` (nbgrader's ids allow letters,
+  digits, ``_`` and ``-`` only, so any other character of the number becomes ``_``); the
+  solution's model answer is replaced by the placeholder (default ``*Write your answer
+  here.*``).
 
 The solution notebooks carry the same nbgrader cell metadata (the build writes it into
 ``solutions/`` too, changing nothing else), so ``nbgrader generate_assignment`` works from
@@ -312,7 +314,8 @@ def _nbgrader(label: dict[str, Any], exercise: _Exercise | None) -> dict[str, An
     if label.get("role") == "answer":  # nbgrader's "manually graded answer"
         return {
             "grade": True,
-            "grade_id": f"answer_{label['question']}",
+            # nbgrader's ids allow letters, digits, _ and - only: question "3.1" → answer_3_1
+            "grade_id": "answer_" + re.sub(r"[^A-Za-z0-9_-]", "_", str(label["question"])),
             "locked": False,
             "points": label["points"],
             "schema_version": NBGRADER_SCHEMA,

@@ -375,7 +375,6 @@ def sa_wrong_state(Q, s, a, r, s_next, a_next, terminated, alpha, gamma):
     Q[s, a] += alpha * (r + (0 if terminated else gamma * Q[s, a_next]) - Q[s, a])
 
 
-
 # --------------------------------------------------------------------------- predictions 1.7, 1.8
 
 
@@ -454,6 +453,7 @@ def cp_description():
 
 def cp_index():
     return 1
+
 
 CORRECT = {
     "vacuum_policy": [vac_ok_basic, vac_ok_choice, vac_ok_scaled, vac_ok_array_angle],
