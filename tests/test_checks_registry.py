@@ -20,7 +20,13 @@ CONTRACT = {
     ],
     "02_dqn": ["decay_epsilon", "dqn_targets", "dqn_loss", "soft_update"],
     "03_ddpg": ["discounted_returns", "ddpg_targets", "critic_loss", "actor_loss", "ou_noise_step"],
-    "04_pendulum": ["pendulum_acceleration", "pendulum_reward", "torque_from_index"],
+    "04_pendulum": [
+        "pendulum_acceleration",
+        "pendulum_reward",
+        "torque_from_index",
+        "discount_weight_ratio",
+        "torque_jumps_cause",
+    ],
     "05_acc": [
         "car_transfer_function",
         "safe_distance",

@@ -1,4 +1,6 @@
-"""Checks for notebook 04_pendulum: dynamics (eq. 4.11), reward (eq. 4.12), discrete torques."""
+"""Checks for notebook 04_pendulum: dynamics (eq. 4.11), reward (eq. 4.12), discrete torques, and
+two checked questions (the weight γ^k of a reward six seconds ahead; what separates the
+learned controllers from the classical one)."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from rlcourse.checks.feedback import Check, Hint, Variant, scalar_cases
+from rlcourse.checks.questions import expect_choice, expect_number
 from rlcourse.checks.registry import exercise
 from rlcourse.envs.pendulum_model import (
     MATLAB_PENDULUM,
@@ -17,7 +20,13 @@ from rlcourse.envs.pendulum_model import (
     torque_from_index,
 )
 
-__all__ = ["check_pendulum_acceleration", "check_pendulum_reward", "check_torque_from_index"]
+__all__ = [
+    "check_pendulum_acceleration",
+    "check_pendulum_reward",
+    "check_torque_from_index",
+    "check_discount_weight_ratio",
+    "check_torque_jumps_cause",
+]
 
 _ACC_NAMES = ("theta", "theta_dot", "torque", "m", "l", "c", "inertia", "g")
 _DEFAULTS = dataclasses.asdict(MATLAB_PENDULUM)  # the defaults of pendulum_acceleration
@@ -296,3 +305,72 @@ def check_torque_from_index(fn: Any) -> None:
     )
     scalar_cases(c, ("index", "torques"), torque_from_index, cases, _torque_variants, hint)
     c.passed()
+
+
+# --------------------------------------------------------------------------------- questions
+
+SAMPLE_TIME = 0.05
+"""Seconds per sample of the pendulum environment."""
+SWING_UP_SECONDS = 6.0
+"""How far ahead the reward of question 4.4 lies: about the time the agents need to swing up."""
+
+
+def discount_weight_ratio() -> float:
+    """Reference of question 4.4: γ^k for γ = 0.99 over γ = 0.9, k = 6 s / 0.05 s = 120."""
+    k = round(SWING_UP_SECONDS / SAMPLE_TIME)
+    return 0.99**k / 0.9**k
+
+
+@exercise(
+    "discount_weight_ratio", "04_pendulum", "4.4", "γ = 0.99 against 0.9", discount_weight_ratio
+)
+def check_discount_weight_ratio(fn: Any) -> None:
+    """Check ``discount_weight_ratio() -> float``: a number, within 1 % (analytic: no run)."""
+    c = Check("discount_weight_ratio", fn)
+    expect_number(
+        c,
+        discount_weight_ratio(),
+        rtol=0.01,
+        hint=(
+            "a reward k samples ahead is weighted by γ^k in the return. Count k in samples, "
+            "not seconds (one sample is 0.05 s), compute the weight for γ = 0.99 and for "
+            "γ = 0.9 and divide the first by the second: γ = 0.99 weighs the far reward more, "
+            "so the ratio is larger than 1. Two γ that differ by 0.09 look alike; their "
+            "powers do not."
+        ),
+    )
+
+
+TORQUE_JUMP_CHOICES = {
+    "a": "the DQN agent was trained too briefly: more training would make its torque smooth",
+    "b": "the DQN agent still explores: its ε-greedy policy picks random torques",
+    "c": "the DQN agent has only −2, 0 and +2 N·m, so holding it up means switching among them",
+    "d": "the DQN agent's reward does not penalise torque, so it has no reason to be gentle",
+}
+"""Question 4.5: why the DQN agent's torque jumps after 8 s while DDPG's and the LQR's do not."""
+
+
+def torque_jumps_cause() -> str:
+    """Reference of question 4.5."""
+    return "c"
+
+
+@exercise("torque_jumps_cause", "04_pendulum", "4.5", "Why DQN's torque jumps", torque_jumps_cause)
+def check_torque_jumps_cause(fn: Any) -> None:
+    """Check ``torque_jumps_cause() -> str``: one of the keys of ``TORQUE_JUMP_CHOICES``."""
+    c = Check("torque_jumps_cause", fn)
+    expect_choice(
+        c,
+        TORQUE_JUMP_CHOICES,
+        "c",
+        why_not={
+            "a": "the shipped agent met its stop rule and does swing up (column 'upright'). "
+            "Compare the mean |τ| after 8 s of DDPG and of the LQR with the torques the DQN "
+            "run used (section 4 printed them): could the DQN agent apply torques like "
+            "theirs, however long it trained?",
+            "b": "the table comes from simulate(), which acts greedily (explore=False): no "
+            "random action is taken. What torques can the greedy DQN agent choose from?",
+            "d": "both agents learn from the same reward, eq. 4.12, and its 0.001·u² term "
+            "penalises every torque. Look at which torques each agent is able to apply.",
+        },
+    )

@@ -1,4 +1,5 @@
-"""Pendulum swing-up figures: the signals over time and a filmstrip of poses.
+"""Pendulum swing-up figures: the signals over time, a filmstrip of poses, and learning curves
+against the task's references.
 
 The animation is ``rlcourse.plotting.animation.pendulum_animation``.
 
@@ -31,6 +32,7 @@ __all__ = [
     "plot_filmstrip",
     "REWARD_REFERENCES",
     "draw_reward_references",
+    "plot_learning_against_references",
 ]
 
 DT = 0.05  # s, the pendulum environment's sample time
@@ -236,3 +238,44 @@ def draw_reward_references(
     colors = colors or ["tab:orange", "tab:green", "tab:purple", "tab:brown"]
     for (label, value), color in zip(references.items(), colors, strict=False):
         ax.axhline(value, color=color, ls="--", lw=1.2, label=label)
+
+
+def plot_learning_against_references(
+    runs: Mapping[str, Any],
+    *,
+    references: Mapping[str, float] | None = None,
+    ax: Axes | None = None,
+    title: str = "Full training runs against the references",
+) -> Figure:
+    """Training runs on one axes, episode by episode, with the swing-up's reference returns.
+
+    Args:
+        runs: label → ``TrainingHistory`` (e.g. ``rlcourse.histories.pretrained(name)``). Per
+            run: each episode's return (thin), the running average the stop rules use (thick)
+            and the greedy evaluations made during training, if any (dots).
+        references: label → return, drawn dashed (default ``REWARD_REFERENCES``).
+        ax: axes to draw on; a new figure when None.
+        title: axes title.
+    """
+    if not runs:
+        raise ValueError("runs is empty: pass e.g. {'DQN': rlcourse.histories.pretrained(...)}")
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(9, 4.8), layout="constrained")
+    else:
+        fig = ax.figure
+    for k, (label, history) in enumerate(runs.items()):
+        color = f"C{k}"
+        episodes = np.arange(1, len(history.episode_rewards) + 1)
+        ax.plot(episodes, history.episode_rewards, color=color, lw=0.8, alpha=0.5)
+        ax.plot(episodes, history.average_rewards, color=color, lw=2.2,
+                label=f"{label}: running average ({len(episodes)} episodes)")  # fmt: skip
+        if history.evaluations:
+            at, returns = zip(*history.evaluations, strict=True)
+            ax.plot(at, returns, "o", color=color, ms=4, label=f"{label}: greedy evaluation")
+    draw_reward_references(ax, references, colors=["tab:red", "tab:green", "tab:purple"])
+    ax.set_xlabel("episode")
+    ax.set_ylabel("return (400 samples)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small", loc="lower right")
+    return fig

@@ -180,10 +180,84 @@ def ti_slice(index, torques=(-2.0, 0.0, 2.0)):
     return torques[index : index + 2]
 
 
+# --------------------------------------------------------------------------- questions
+
+
+def dw_ok():
+    return (0.99 / 0.9) ** 120
+
+
+def dw_ok_powers():
+    k = int(6.0 / 0.05 + 0.5)
+    return 0.99**k / 0.9**k
+
+
+def dw_ok_numpy():
+    return np.float64(np.exp(120 * (np.log(0.99) - np.log(0.9))))
+
+
+def dw_ok_rounded():
+    return 92_700  # read off a calculator, within 1 %
+
+
+def dw_seconds():
+    return (0.99 / 0.9) ** 6  # k counted in seconds
+
+
+def dw_inverted():
+    return 0.9**120 / 0.99**120
+
+
+def dw_one_gamma():
+    return 0.99**120
+
+
+def dw_difference():
+    return 0.99**120 - 0.9**120
+
+
+def dw_string():
+    return "about ninety thousand"
+
+
+def tj_ok():
+    return "c"
+
+
+def tj_ok_upper():
+    return " C "
+
+
+def tj_ok_newline():
+    return "c\n"
+
+
+def tj_training():
+    return "a"
+
+
+def tj_exploring():
+    return "b"
+
+
+def tj_reward():
+    return "d"
+
+
+def tj_unknown():
+    return "e"
+
+
+def tj_number():
+    return 1
+
+
 CORRECT = {
     "pendulum_acceleration": [pa_ok, pa_ok_numpy, pa_ok_torch, pa_ok_terms],
     "pendulum_reward": [pr_ok, pr_ok_atan2, pr_ok_while, pr_ok_remainder],
     "torque_from_index": [ti_ok, ti_ok_numpy, ti_ok_dict],
+    "discount_weight_ratio": [dw_ok, dw_ok_powers, dw_ok_numpy, dw_ok_rounded],
+    "torque_jumps_cause": [tj_ok, tj_ok_upper, tj_ok_newline],
 }
 
 WRONG = {
@@ -216,5 +290,19 @@ WRONG = {
         (ti_int, "rounds the torque to an int"),
         (ti_index, "returns the index itself"),
         (ti_slice, "expected a number"),
+    ],
+    "discount_weight_ratio": [
+        (dw_seconds, "is not the value"),
+        (dw_inverted, "is not the value"),
+        (dw_one_gamma, "is not the value"),
+        (dw_difference, "is not the value"),
+        (dw_string, "str"),
+    ],
+    "torque_jumps_cause": [
+        (tj_training, '"a"'),
+        (tj_exploring, '"b"'),
+        (tj_reward, '"d"'),
+        (tj_unknown, "is not one of the choices"),
+        (tj_number, "as a string"),
     ],
 }
