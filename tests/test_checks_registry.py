@@ -27,6 +27,8 @@ CONTRACT = {
         "reference_velocity",
         "acc_reward",
         "acc_is_done",
+        "predict_acc_mode",
+        "predict_tailgating_return",
     ],
 }
 

@@ -1,4 +1,5 @@
-"""Checks for notebook 05_acc: car model, safe distance, reference velocity, reward, termination."""
+"""Checks for notebook 05_acc: car model, safe distance, reference velocity, reward, termination,
+and two checked questions (the mode at one point of the mode map, the return of tailgating)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from rlcourse.checks.feedback import Check, Hint, Variant, describe_type, scalar_cases
+from rlcourse.checks.questions import expect_choice, expect_number
 from rlcourse.checks.registry import exercise
 from rlcourse.checks.values import StateSpaceValue, TensorValue, TransferFunctionValue
 from rlcourse.envs.acc_model import (
@@ -24,6 +26,10 @@ __all__ = [
     "check_reference_velocity",
     "check_acc_reward",
     "check_acc_is_done",
+    "check_predict_acc_mode",
+    "check_predict_tailgating_return",
+    "MODE_QUESTION",
+    "TAILGATING",
 ]
 
 # --------------------------------------------------------------------------- 5.1 car model
@@ -70,9 +76,9 @@ def check_car_transfer_function(fn: Any) -> None:
     want = np.array([1.0]), np.array([lag, 1.0, 0.0])
     shown = f"1 / (s·({T}·s + 1)) = 1 / ({T}·s² + s): num [1], den [{T}, 1, 0]"
     hint = (
-        f"G(s) = {g}: the lag 1/({T}s + 1) turns the acceleration command into "
-        "acceleration, the 1/s integrator makes it velocity→position. "
-        f"control.tf([1], [{T}, 1, 0])."
+        f"G(s) = {g}: the lag 1/({T}s + 1) turns the acceleration command into the car's "
+        "actual acceleration, the integrator 1/s turns that into velocity. Multiply the "
+        "denominator out and give control.tf its coefficients in descending powers of s."
     )
     got, problem = _response(value)
     if problem:
@@ -95,7 +101,8 @@ def check_car_transfer_function(fn: Any) -> None:
         return
     variants = [
         (
-            "is missing the integrator 1/s: that is the model to velocity, not position",
+            "is missing the integrator 1/s: the lag alone maps the command to the actual "
+            "acceleration, not to the velocity",
             ([1.0], [lag, 1.0]),
         ),
         (
@@ -387,4 +394,89 @@ def check_acc_is_done(fn: Any) -> None:
         expected=expected[first],
         got=results[first].value,
         hint="the episode ends when the ego car reverses (v_ego < 0) OR crashes (d_rel < 0).",
+    )
+
+
+# --------------------------------------------------------------------------- 5.6 mode (question)
+
+MODE_QUESTION = {"v_ego": 30.0, "d_rel": 50.0, "v_lead": 28.0, "v_set": 30.0}
+"""The situation of question 5.6: speeds in m/s, the distance to the lead car in m."""
+
+_MODE_OPTIONS = {  # key → (mode, velocity error e in m/s)
+    "a": ("speed", 0.0),
+    "b": ("spacing", -2.0),
+    "c": ("spacing", 2.0),
+    "d": ("speed", -2.0),
+}
+_MODE_CHOICES = {
+    key: f"{mode} control, e = {e:+.0f} m/s".replace("-", "−").replace("+0", "0")
+    for key, (mode, e) in _MODE_OPTIONS.items()
+}
+
+
+def _mode_answer() -> str:
+    """The right key, from the model's own functions (eq. 4.13, 4.14)."""
+    q = MODE_QUESTION
+    d_safe = safe_distance(q["v_ego"])
+    mode = "spacing" if q["d_rel"] < d_safe else "speed"
+    e = reference_velocity(q["d_rel"], d_safe, q["v_lead"], q["v_set"]) - q["v_ego"]
+    return next(key for key, option in _MODE_OPTIONS.items() if option == (mode, e))
+
+
+def predict_acc_mode() -> str:
+    """Reference answer of question 5.6."""
+    return _mode_answer()
+
+
+@exercise("predict_acc_mode", "05_acc", "5.6", "Predict the mode", predict_acc_mode)
+def check_predict_acc_mode(fn: Any) -> None:
+    """Check ``predict_acc_mode() -> str``: one of "a" to "d"."""
+    c = Check("predict_acc_mode", fn)
+    c.n_cases = 1
+    why_not = {
+        "a": "50 m looks like plenty of room, but the safe distance of eq. 4.13 grows with the "
+        "ego car's speed: work out d_safe at 30 m/s before you compare it with d_rel.",
+        "c": "the mode is right; now the sign. e = v_ref − v_ego: which of the two is larger "
+        "here, and should the car speed up or slow down?",
+        "d": "in speed control the reference is v_set, whatever the lead car does: an error of "
+        "−2 m/s cannot come from speed control at 30 m/s. Compare d_rel with d_safe again.",
+    }
+    expect_choice(c, _MODE_CHOICES, _mode_answer(), why_not)
+
+
+# --------------------------------------------------------------------------- 5.7 tailgating (question)
+
+TAILGATING = {"d_rel": 5.0, "v_lead": 25.0, "v_set": 30.0, "samples": 600}
+"""Question 5.7: the ego car drives at v_lead, d_rel behind it, with u = 0, for 600 samples."""
+
+
+def _tailgating_return() -> float:
+    """Return of the tailgating episode, summed with the model's own reward (eq. 4.15)."""
+    q = TAILGATING
+    v_ego = q["v_lead"]  # matched speed, so d_rel stays constant and u = 0
+    v_ref = reference_velocity(q["d_rel"], safe_distance(v_ego), q["v_lead"], q["v_set"])
+    return float(sum(acc_reward(v_ref - v_ego, 0.0) for _ in range(int(q["samples"]))))
+
+
+def predict_tailgating_return() -> float:
+    """Reference answer of question 5.7."""
+    return _tailgating_return()
+
+
+@exercise(
+    "predict_tailgating_return", "05_acc", "5.7", "Predict the tailgating return",
+    predict_tailgating_return,
+)  # fmt: skip
+def check_predict_tailgating_return(fn: Any) -> None:
+    """Check ``predict_tailgating_return() -> float``: the return of the 60 s episode."""
+    c = Check("predict_tailgating_return", fn)
+    c.n_cases = 1
+    expect_number(
+        c,
+        _tailgating_return(),
+        atol=0.5,
+        unit="",
+        hint="follow the reward's own inputs, sample by sample: is d_rel below d_safe (which "
+        "mode, so which v_ref)? Then e = v_ref − v_ego and u_{t−1}; eq. 4.15 sees only those "
+        "two, not the distance itself. Sum over the 600 samples.",
     )

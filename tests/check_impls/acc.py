@@ -290,3 +290,92 @@ WRONG = {
         (done_not, "returns the opposite"),
     ],
 }
+
+
+# --------------------------------------------------------------------------- questions 5.6, 5.7
+
+
+def mode_ok():
+    return "b"
+
+
+def mode_ok_upper():
+    return " B "
+
+
+def mode_ok_computed():
+    from rlcourse.envs.acc_model import reference_velocity, safe_distance
+
+    d_safe = safe_distance(30.0)
+    e = reference_velocity(50.0, d_safe, 28.0, 30.0) - 30.0
+    return {("spacing", -2.0): "b", ("speed", 0.0): "a"}[("spacing" if 50.0 < d_safe else "speed", e)]
+
+
+def mode_far_enough():
+    return "a"
+
+
+def mode_sign():
+    return "c"
+
+
+def mode_speed_lead():
+    return "d"
+
+
+def mode_not_a_choice():
+    return "spacing"
+
+
+def mode_number():
+    return 2
+
+
+def tg_ok():
+    return 600
+
+
+def tg_ok_float():
+    return 600.0
+
+
+def tg_ok_numpy():
+    return np.float64(600.0)
+
+
+def tg_speed_control():
+    return 600 * -(0.1 * 5.0**2)  # as if in speed control: e = 5 m/s every sample
+
+
+def tg_distance_penalised():
+    return -600.0
+
+
+def tg_one_sample():
+    return 1.0
+
+
+def tg_no_bonus():
+    return 0.0
+
+
+def tg_text():
+    return "600 points"
+
+
+CORRECT["predict_acc_mode"] = [mode_ok, mode_ok_upper, mode_ok_computed]
+CORRECT["predict_tailgating_return"] = [tg_ok, tg_ok_float, tg_ok_numpy]
+WRONG["predict_acc_mode"] = [
+    (mode_far_enough, "is not what happens"),
+    (mode_sign, "is not what happens"),
+    (mode_speed_lead, "is not what happens"),
+    (mode_not_a_choice, "is not one of the choices"),
+    (mode_number, "expected one of the choices"),
+]
+WRONG["predict_tailgating_return"] = [
+    (tg_speed_control, "is not the value"),
+    (tg_distance_penalised, "is not the value"),
+    (tg_one_sample, "is not the value"),
+    (tg_no_bonus, "is not the value"),
+    (tg_text, "expected a number"),
+]
