@@ -60,3 +60,12 @@ def test_the_experiment_was_run_with_the_scripts_settings():
         assert [h.episodes for h in runs] == [script.EPISODES] * len(exp.seeds), label
         assert all(sum(h.steps) == h.total_steps for h in runs), label
         assert len(exp.final(label)) == len(exp.seeds)
+
+
+@shipped
+def test_the_prose_on_the_experiment_matches_its_medians():
+    # 05: "the P-controller warm-up gives the best median of the three and the uniformly random
+    # warm-up the worst, with MATLAB's start (no warm-up) in between"
+    exp = experiments.load(script.NAME)
+    p, uniform, none = (exp.median(label) for label in script.VARIANTS)
+    assert p > none > uniform
