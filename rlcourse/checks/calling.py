@@ -15,8 +15,15 @@ Record format (one dict per call)::
      "skipped": str (only on calls not run: after a timeout, an error, or the batch budget)}
 
 where a value V is None, bool, int, float, str, or a dict with a "kind" key: "ndarray" and
-"npscalar" (``array``), "tensor", "module", "generator", "tf", "ss", "tuple", "list", "dict",
-"object" (type name and a capped repr).
+"npscalar" (``array``), "tensor", "module", "optimizer", "generator", "tf", "ss", "tuple",
+"list", "dict", "object" (type name and a capped repr).
+
+An optimiser (``torch.optim.Optimizer``) travels to the kernel inside the pickled batch with the
+modules it steps (one pickle keeps it stepping the very parameters of those modules) and comes
+back as an "optimizer" record: its class, each parameter group's hyper-parameters and the names
+of the parameters it owns (``ARG.NAME`` after the module argument of the same call that owns
+them, as in ``grads``), and its state per parameter (Adam's ``step`` as a float, its moment
+estimates as arrays). See :class:`rlcourse.checks.values.OptimizerValue`.
 """
 
 from __future__ import annotations
@@ -125,6 +132,59 @@ def _module_record(m: Any) -> dict[str, Any]:
     }
 
 
+# "ARG.NAME" of every parameter of the current call's module arguments, by id: set while a
+# call's record is encoded, so that an optimiser can say which parameters it owns
+_PARAM_NAMES: dict[int, str] = {}
+
+
+@contextlib.contextmanager
+def _naming(named: list[tuple[str, Any]]):
+    """Name the parameters of the module arguments ``named`` while the record is encoded."""
+    names: dict[int, str] = {}
+    if "torch" in sys.modules:
+        import torch
+
+        for arg, a in named:
+            if isinstance(a, torch.nn.Module):
+                for pname, p in a.named_parameters(remove_duplicate=False):
+                    names.setdefault(id(p), f"{arg}.{pname}")
+    _PARAM_NAMES.clear()
+    _PARAM_NAMES.update(names)
+    try:
+        yield
+    finally:
+        _PARAM_NAMES.clear()
+
+
+def _optimizer_state_value(v: Any) -> Any:
+    import torch
+
+    if isinstance(v, torch.Tensor):
+        if v.ndim == 0:
+            return float(v.detach().cpu().item())
+        arr = _plain_array(v.detach().cpu().numpy())
+        if arr is None:
+            raise TypeError("optimiser state too large")
+        return {"kind": "ndarray", "array": arr}
+    if type(v) in (int, float):
+        return float(v)
+    raise TypeError(f"unexpected {type(v).__name__} in optimiser state")
+
+
+def _optimizer_record(opt: Any, depth: int) -> dict[str, Any]:
+    groups, state = [], {}
+    for g, group in enumerate(opt.param_groups):
+        params = list(group["params"])
+        names = [_PARAM_NAMES.get(id(p), f"?{g}.{k}") for k, p in enumerate(params)]
+        hyper = {str(k): encode(v, depth + 1) for k, v in group.items() if k != "params"}
+        groups.append({"hyper": hyper, "params": names})
+        for name, p in zip(names, params, strict=True):
+            entry = opt.state.get(p)
+            if entry:
+                state[name] = {str(k): _optimizer_state_value(v) for k, v in entry.items()}
+    return {"kind": "optimizer", "type": _type_name(opt), "groups": groups, "state": state}
+
+
 def _json_like(obj: Any, depth: int = 0) -> Any:
     """Generator states are dicts of str/int; keep exactly that, nothing else."""
     if depth > 6:
@@ -206,6 +266,8 @@ def _encode_inner(obj: Any, depth: int) -> Any:
 
         if isinstance(obj, torch.nn.Module):
             return _module_record(obj)
+        if isinstance(obj, torch.optim.Optimizer):
+            return _optimizer_record(obj, depth)
         if isinstance(obj, torch.Tensor):
             return _tensor_record(obj)
     if "control" in sys.modules:
@@ -421,12 +483,16 @@ def _one_call(
         if options.get("backward"):
             _clear_grads(_named_args(args, kwargs))
         value = fn(*args, **kwargs)
+        named = _named_args(args, kwargs)
         if options.get("backward"):
             _backward(value, args, kwargs, rec)
-        rec["value"] = encode(value)
-        if options.get("record_args", True):
-            rec["args"] = [encode(a) for a in args]
-            rec["kwargs"] = {str(k): encode(v) for k, v in kwargs.items()}
+        elif options.get("record_grads"):
+            rec["grads"] = _collect_grads(named)
+        with _naming(named):
+            rec["value"] = encode(value)
+            if options.get("record_args", True):
+                rec["args"] = [encode(a) for a in args]
+                rec["kwargs"] = {str(k): encode(v) for k, v in kwargs.items()}
     except _Deadline:
         raise
     except BaseException as exc:  # noqa: BLE001 - student code may raise anything, even SystemExit
@@ -532,8 +598,9 @@ def run_calls(
 
     This is what the grader's child process runs for a remote proxy. ``calls`` is a list of
     ``(args, kwargs, options)``; options: ``backward`` (call ``.backward()`` on a scalar tensor
-    result and record the gradients of module parameters and leaf tensors that require grad)
-    and ``record_args`` (default True: record the arguments after the call). After a timeout the
+    result and record the gradients of module parameters and leaf tensors that require grad),
+    ``record_grads`` (record those gradients as the call left them, without a backward) and
+    ``record_args`` (default True: record the arguments after the call). After a timeout the
     rest of the batch is skipped (``"skipped"`` says why); so it is after an exception in a
     call whose options have ``stop_on_error``, and once the batch has run BATCH_BUDGET
     seconds. Records hold only JSON types and numpy arrays (they travel as

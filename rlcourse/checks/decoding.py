@@ -24,6 +24,7 @@ from rlcourse.checks.values import (
     GeneratorValue,
     ModuleValue,
     OpaqueValue,
+    OptimizerValue,
     StateSpaceValue,
     TensorValue,
     TransferFunctionValue,
@@ -125,6 +126,8 @@ def decode(obj: Any, depth: int = 0) -> Any:
             requires_grad=flags,
             is_leaf=leaf,
         )
+    if kind == "optimizer":
+        return _optimizer(obj, depth)
     if kind == "generator":
         return GeneratorValue(state=_state(obj["state"]))
     if kind == "tf":
@@ -137,6 +140,34 @@ def decode(obj: Any, depth: int = 0) -> Any:
     if kind == "object":
         return OpaqueValue(type=_str(obj["type"], 200), repr=_str(obj["repr"], 400))
     raise _Invalid(f"unknown value kind {str(kind)[:40]!r}")
+
+
+def _list(obj: Any) -> list:
+    _need(type(obj) is list and len(obj) <= MAX_ITEMS, "expected a list")
+    return obj
+
+
+def _optimizer_state(obj: Any) -> Any:
+    if type(obj) in (int, float):
+        return float(obj)
+    _need(type(obj) is dict and set(obj) == {"kind", "array"}, "bad optimiser state")
+    _need(obj["kind"] == "ndarray", "bad optimiser state")
+    return _array(obj["array"]).copy()
+
+
+def _optimizer(obj: dict, depth: int) -> OptimizerValue:
+    groups = []
+    for group in _list(obj["groups"]):
+        group = _dict(group)
+        hyper = {_str(k, 100): decode(v, depth + 1) for k, v in _dict(group["hyper"]).items()}
+        _need("params" not in hyper, "bad optimiser group")
+        names = tuple(_str(n, 300) for n in _list(group["params"]))
+        groups.append({**hyper, "params": names})
+    state = {
+        _str(name, 300): {_str(k, 100): _optimizer_state(v) for k, v in _dict(entry).items()}
+        for name, entry in _dict(obj["state"]).items()
+    }
+    return OptimizerValue(type=_str(obj["type"], 200), groups=tuple(groups), state=state)
 
 
 def _dict(obj: Any) -> dict:

@@ -17,6 +17,7 @@ __all__ = [
     "ExceptionInfo",
     "TensorValue",
     "ModuleValue",
+    "OptimizerValue",
     "GeneratorValue",
     "TransferFunctionValue",
     "StateSpaceValue",
@@ -64,6 +65,32 @@ class ModuleValue:
     buffers: dict[str, np.ndarray]
     requires_grad: dict[str, bool]
     is_leaf: dict[str, bool]
+
+
+@dataclass(frozen=True, eq=False)
+class OptimizerValue:
+    """A ``torch.optim.Optimizer`` as data, after the call.
+
+    ``type`` is the class ("torch.optim.adam.Adam"); ``groups`` holds, per parameter group, its
+    hyper-parameters (numbers, bools, None, strings, tuples of numbers) and under "params" the
+    names of the parameters it owns; ``state`` maps a parameter name to its optimiser state
+    (Adam: "step" as a float, "exp_avg" and "exp_avg_sq" as arrays). A parameter is named
+    ``ARG.NAME`` after the module argument of the same call that owns it (``"1.out.bias"``: the
+    parameter ``out.bias`` of positional argument 1; a keyword argument by its keyword), or
+    ``?G.K`` (group G, position K) when no module argument owns it.
+    """
+
+    type: str
+    groups: tuple[dict[str, Any], ...]
+    state: dict[str, dict[str, Any]]
+
+    def params(self) -> tuple[str, ...]:
+        """The names of all parameters the optimiser owns, group by group."""
+        return tuple(name for g in self.groups for name in g["params"])
+
+    def steps(self) -> dict[str, int]:
+        """Steps taken per owned parameter (0 for one without state: never stepped)."""
+        return {name: int(self.state.get(name, {}).get("step", 0)) for name in self.params()}
 
 
 @dataclass(frozen=True)
