@@ -16,6 +16,7 @@ from rlcourse.agents.ddpg import (
     DDPGConfig,
     actor_loss,
     critic_loss,
+    ddpg_learn_step,
     ddpg_targets,
 )
 from rlcourse.agents.networks import soft_update
@@ -150,6 +151,57 @@ def test_every_student_function_is_used():
         "soft": 2 * updates,
         "noise": 1,
     }
+
+
+def state_of(agent):
+    return [p.detach().clone() for net in agent.networks().values() for p in net.parameters()]
+
+
+def test_the_reference_learn_step_as_hook_is_the_agents_own_step_bit_for_bit():
+    config = dataclasses.replace(TINY, reward_scale=0.5, gradient_steps=2)
+    own = DDPGAgent(ACC_OBS, ACC_ACT, config, seed=2)
+    calls = []
+
+    def counted(*args):
+        calls.append(args)
+        return ddpg_learn_step(*args)
+
+    hooked = DDPGAgent(ACC_OBS, ACC_ACT, config, seed=2, learn_step_fn=counted)
+    logs = [fill(agent) for agent in (own, hooked)]
+    assert logs[0] == logs[1] and set(logs[0]) == {"loss", "actor_loss"}
+    for a, b in zip(state_of(own), state_of(hooked), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    assert len(calls) == 2 * (40 - TINY.learning_starts + 1)
+    args = calls[0]
+    assert args[:6] == (
+        hooked.actor,
+        hooked.critic,
+        hooked.actor_target,
+        hooked.critic_target,
+        hooked.actor_optimizer,
+        hooked.critic_optimizer,
+    )
+    assert [tuple(t.shape) for t in args[6]] == [(8, 3), (8, 1), (8,), (8, 3), (8,)]
+    assert args[7:] == (config.gamma, config.tau)
+    assert hooked.learn_steps == own.learn_steps == len(calls)
+
+
+def test_a_learn_step_hook_is_what_the_agent_learns_with():
+    def critic_only(actor, critic, actor_target, critic_target, actor_opt, critic_opt, b, g, t):
+        return 0.0, 0.0  # a step that learns nothing
+
+    agent = DDPGAgent(ACC_OBS, ACC_ACT, TINY, seed=0, learn_step_fn=critic_only)
+    before = state_of(agent)
+    assert fill(agent) == {"loss": 0.0, "actor_loss": 0.0}
+    assert all(torch.equal(a, b) for a, b in zip(before, state_of(agent), strict=True))
+
+
+def test_a_learn_step_hook_refuses_what_it_would_ignore():
+    with pytest.raises(ValueError, match="critic_loss_fn would be ignored"):
+        DDPGAgent(ACC_OBS, ACC_ACT, TINY, learn_step_fn=ddpg_learn_step, critic_loss_fn=abs)
+    clipped = dataclasses.replace(TINY, max_grad_norm=1.0)
+    with pytest.raises(ValueError, match="does not clip gradients"):
+        DDPGAgent(ACC_OBS, ACC_ACT, clipped, learn_step_fn=ddpg_learn_step)
 
 
 def test_a_wrong_student_target_changes_the_update():

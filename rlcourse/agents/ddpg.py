@@ -1,9 +1,11 @@
 """Deep Deterministic Policy Gradient (lecture 4.5): targets (eq. 4.6), critic loss (eq. 4.7),
-actor loss (eq. 4.8), soft target updates (eq. 4.9, 4.10), and the agent built from them.
+actor loss (eq. 4.8), soft target updates (eq. 4.9, 4.10), one learning step assembled from
+them, and the agent.
 
-The three exercise functions come first; ``DDPGAgent`` below calls them (or a student's
-versions passed as ``td_target_fn=``, ``critic_loss_fn=``, ``actor_loss_fn=``,
-``soft_update_fn=``, ``noise_step_fn=``), so every update reads against its equation.
+The exercise functions come first; ``DDPGAgent`` below calls them (or a student's versions
+passed as ``td_target_fn=``, ``critic_loss_fn=``, ``actor_loss_fn=``, ``soft_update_fn=``,
+``noise_step_fn=``), so every update reads against its equation. A student's whole learning
+step (``ddpg_learn_step``'s signature) replaces the agent's own with ``learn_step_fn=``.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ __all__ = [
     "ddpg_targets",
     "critic_loss",
     "actor_loss",
+    "ddpg_learn_step",
     "DDPGConfig",
     "DDPG_PRESETS",
     "make_actor",
@@ -70,6 +73,41 @@ def actor_loss(actor: nn.Module, critic: nn.Module, obs: Tensor) -> Tensor:
     Minimising it moves θ along (1/M) Σ ∇_A Q(S_i, A)·∇_θ π(S_i), the sampled policy gradient.
     """
     return -critic(obs, actor(obs)).mean()  # eq. 4.8
+
+
+Batch = tuple[Tensor, Tensor, Tensor, Tensor, Tensor]
+"""A mini-batch (obs, actions, rewards, next_obs, terminated), as ``ReplayBuffer.sample`` gives."""
+
+
+def ddpg_learn_step(
+    actor: nn.Module,
+    critic: nn.Module,
+    actor_target: nn.Module,
+    critic_target: nn.Module,
+    actor_optimizer: torch.optim.Optimizer,
+    critic_optimizer: torch.optim.Optimizer,
+    batch: Batch,
+    gamma: float,
+    tau: float,
+) -> tuple[float, float]:
+    """One DDPG learning step on a sampled mini-batch: lecture steps 5-8.
+
+    Returns the critic's loss (eq. 4.7, before its step) and the actor's (eq. 4.8, before its
+    step). ``DDPGAgent.learn`` does the same, plus optional gradient clipping.
+    """
+    obs, actions, rewards, next_obs, terminated = batch
+    y = ddpg_targets(rewards, next_obs, terminated, gamma, actor_target, critic_target)  # 5
+    loss_q = critic_loss(critic, obs, actions, y)  # 6: eq. 4.7
+    critic_optimizer.zero_grad()
+    loss_q.backward()
+    critic_optimizer.step()
+    loss_pi = actor_loss(actor, critic, obs)  # 7: eq. 4.8, with the critic just updated
+    actor_optimizer.zero_grad()
+    loss_pi.backward(inputs=list(actor.parameters()))  # ∇θ only; φ is not updated
+    actor_optimizer.step()
+    soft_update(critic_target, critic, tau)  # 8: eq. 4.9
+    soft_update(actor_target, actor, tau)  # eq. 4.10
+    return float(loss_q.detach()), float(loss_pi.detach())
 
 
 @dataclass
@@ -241,6 +279,13 @@ class DDPGAgent(BaseAgent):
     td_target_fn, critic_loss_fn, actor_loss_fn, soft_update_fn, noise_step_fn : callable
         Replace ``ddpg_targets`` (eq. 4.6), ``critic_loss`` (4.7), ``actor_loss`` (4.8),
         ``soft_update`` (4.9, 4.10) and ``ou_noise_step`` with versions of the same signature.
+    learn_step_fn : callable, optional
+        Replaces the whole learning step (targets, critic step, actor step, target updates)
+        by a function with ``ddpg_learn_step``'s signature returning (critic loss, actor loss);
+        it gets the agent's networks, optimisers, a sampled batch (rewards times
+        ``reward_scale``), γ and τ. It cannot be combined with the four update hooks above (it
+        calls its own functions) nor with ``max_grad_norm`` (it does not clip). None (the
+        default): the agent's own step.
     """
 
     config_class = DDPGConfig
@@ -257,7 +302,21 @@ class DDPGAgent(BaseAgent):
         actor_loss_fn: Callable[..., Tensor] = actor_loss,
         soft_update_fn: Callable[..., None] = soft_update,
         noise_step_fn: Callable[..., np.ndarray] = ou_noise_step,
+        learn_step_fn: Callable[..., tuple[Any, Any]] | None = None,
     ) -> None:
+        if learn_step_fn is not None:
+            hooks = {
+                "td_target_fn": (td_target_fn, ddpg_targets),
+                "critic_loss_fn": (critic_loss_fn, critic_loss),
+                "actor_loss_fn": (actor_loss_fn, actor_loss),
+                "soft_update_fn": (soft_update_fn, soft_update),
+            }
+            given = [k for k, (fn, default) in hooks.items() if fn is not default]
+            if given:
+                raise ValueError(
+                    f"learn_step_fn replaces the whole learning step, so {', '.join(given)} "
+                    "would be ignored: call your functions inside your learning step instead"
+                )
         for name, space in (("observation", observation_space), ("action", action_space)):
             if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
                 raise TypeError(f"DDPG needs a flat Box {name} space, got {space}")
@@ -265,7 +324,12 @@ class DDPGAgent(BaseAgent):
         cfg = self.config
         self.td_target_fn, self.critic_loss_fn = td_target_fn, critic_loss_fn
         self.actor_loss_fn, self.soft_update_fn = actor_loss_fn, soft_update_fn
-        self.noise_step_fn = noise_step_fn
+        self.noise_step_fn, self.learn_step_fn = noise_step_fn, learn_step_fn
+        if learn_step_fn is not None and cfg.max_grad_norm is not None:
+            raise ValueError(
+                "learn_step_fn does not clip gradients: use a config with max_grad_norm=None "
+                f"(this one has {cfg.max_grad_norm})"
+            )
         n_obs, n_act = observation_space.shape[0], action_space.shape[0]
         self.low, self.high = (
             action_space.low.astype(np.float64),
@@ -380,6 +444,21 @@ class DDPGAgent(BaseAgent):
         """One learning step on a uniformly sampled mini-batch (lecture steps 4-8)."""
         cfg = self.config
         obs, actions, rewards, next_obs, terminated = self.buffer.sample(cfg.batch_size, self.rng)
+        if self.learn_step_fn is not None:
+            batch = (obs, actions, rewards * cfg.reward_scale, next_obs, terminated)
+            loss_q, loss_pi = self.learn_step_fn(
+                self.actor,
+                self.critic,
+                self.actor_target,
+                self.critic_target,
+                self.actor_optimizer,
+                self.critic_optimizer,
+                batch,
+                cfg.gamma,
+                cfg.tau,
+            )  # lecture steps 5-8
+            self.learn_steps += 1
+            return {"loss": float(loss_q), "actor_loss": float(loss_pi)}
         y = self.td_target_fn(
             rewards * cfg.reward_scale,
             next_obs,

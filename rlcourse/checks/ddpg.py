@@ -1,5 +1,6 @@
 """Checks for notebook 03_ddpg: returns-to-go, DDPG targets (eq. 4.6), critic loss (4.7),
-actor loss (4.8) and Ornstein-Uhlenbeck noise."""
+actor loss (4.8), Ornstein-Uhlenbeck noise, and (in :mod:`rlcourse.checks.ddpg_step`) the
+learning step assembled from them."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import torch
 
 from rlcourse.agents.ddpg import actor_loss, critic_loss, ddpg_targets
 from rlcourse.agents.reinforce import discounted_returns
+from rlcourse.checks.ddpg_step import check_ddpg_learn_step
 from rlcourse.checks.dqn import (
     BROADCAST_HINT,
     _check_grad,
@@ -44,6 +46,7 @@ __all__ = [
     "check_critic_loss",
     "check_actor_loss",
     "check_ou_noise_step",
+    "check_ddpg_learn_step",
 ]
 
 

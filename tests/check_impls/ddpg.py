@@ -334,10 +334,193 @@ def ou_increment(x, mu, theta, sigma, dt, rng):
     return theta * (mu - x) * dt + sigma * np.sqrt(dt) * rng.standard_normal(x.shape)
 
 
+# --------------------------------------------------------------------------- ddpg_learn_step
+# Written as a student would, from the notebook's own pieces (here the library's).
+
+from rlcourse.agents.ddpg import actor_loss as _actor_loss  # noqa: E402
+from rlcourse.agents.ddpg import critic_loss as _critic_loss  # noqa: E402
+from rlcourse.agents.ddpg import ddpg_targets as _targets  # noqa: E402
+from rlcourse.agents.networks import soft_update as _soft  # noqa: E402
+
+
+def ls_ok(actor, critic, actor_target, critic_target, actor_opt, critic_opt, batch, gamma, tau):
+    obs, actions, rewards, next_obs, terminated = batch
+    y = _targets(rewards, next_obs, terminated, gamma, actor_target, critic_target)
+    loss_q = _critic_loss(critic, obs, actions, y)
+    critic_opt.zero_grad()
+    loss_q.backward()
+    critic_opt.step()
+    loss_pi = _actor_loss(actor, critic, obs)
+    actor_opt.zero_grad()
+    loss_pi.backward()  # fills the critic's .grad too: harmless, zeroed before its next use
+    actor_opt.step()
+    _soft(critic_target, critic, tau)
+    _soft(actor_target, actor, tau)
+    return loss_q.item(), loss_pi.item()
+
+
+def ls_ok_tensors(actor, critic, actor_target, critic_target, actor_opt, critic_opt, b, g, tau):
+    obs, actions, rewards, next_obs, terminated = b
+    with torch.no_grad():
+        y = rewards + g * (1 - terminated) * critic_target(next_obs, actor_target(next_obs))[:, 0]
+    loss_q = F.mse_loss(critic(obs, actions).squeeze(1), y)
+    critic_opt.zero_grad(set_to_none=False)
+    loss_q.backward()
+    critic_opt.step()
+    loss_pi = -critic(obs, actor(obs)).mean()
+    actor_opt.zero_grad()
+    critic.requires_grad_(False)  # freeze the critic for the actor's backward
+    loss_pi.backward()
+    critic.requires_grad_(True)
+    actor_opt.step()
+    with torch.no_grad():
+        for t, o in ((critic_target, critic), (actor_target, actor)):
+            for p_t, p in zip(t.parameters(), o.parameters(), strict=True):
+                p_t.lerp_(p, tau)
+    return loss_q, loss_pi  # tensors are accepted
+
+
+def ls_ok_grads_zeroed_after(actor, critic, actor_target, critic_target, a_opt, c_opt, b, g, t):
+    obs, actions, rewards, next_obs, terminated = b
+    y = _targets(rewards, next_obs, terminated, g, actor_target, critic_target)
+    loss_q = _critic_loss(critic, obs, actions, y)
+    loss_q.backward()
+    c_opt.step()
+    c_opt.zero_grad()
+    loss_pi = _actor_loss(actor, critic, obs)
+    loss_pi.backward()
+    a_opt.step()
+    a_opt.zero_grad()
+    c_opt.zero_grad()  # the actor's loss left gradients in the critic: cleared here
+    _soft(critic_target, critic, t)
+    _soft(actor_target, actor, t)
+    return float(loss_q), float(loss_pi)
+
+
+def _variant(**change):
+    """A learning step like ls_ok with one thing done wrong."""
+    w = {
+        "actor_first": False, "joint": False, "zero_critic": True, "zero_actor": True,
+        "targets": "target", "grad_targets": False, "soft": "both", "tau": None,
+        "soft_first": False, "critic_steps": 1, "actor_steps": 1, "judge": "critic",
+        "broadcast": False, "returns": "q,pi", "new_opt": False, "gamma": None,
+        "swap_opts": False,
+    }  # fmt: skip
+    w.update(change)
+
+    def step(actor, critic, actor_target, critic_target, actor_opt, critic_opt, batch, gamma, tau):
+        obs, actions, rewards, next_obs, terminated = batch
+        gamma = gamma if w["gamma"] is None else w["gamma"]
+        tau_used = tau if w["tau"] is None else w["tau"](tau)
+        if w["new_opt"]:
+            critic_opt = torch.optim.Adam(critic.parameters(), lr=0.02)
+        if w["swap_opts"]:
+            actor_opt, critic_opt = critic_opt, actor_opt
+
+        def soft():
+            if w["soft"] in ("both", "critic"):
+                _soft(critic_target, critic, tau_used)
+            if w["soft"] in ("both", "actor"):
+                _soft(actor_target, actor, tau_used)
+
+        if w["soft_first"]:
+            soft()
+        src = (actor_target, critic_target) if w["targets"] == "target" else (actor, critic)
+        if w["grad_targets"]:
+            y = rewards + gamma * (1 - terminated) * src[1](next_obs, src[0](next_obs)).squeeze(-1)
+        else:
+            y = _targets(rewards, next_obs, terminated, gamma, *src)
+
+        def lq():
+            if w["broadcast"]:
+                return ((y - critic(obs, actions)) ** 2).mean()
+            return _critic_loss(critic, obs, actions, y)
+
+        def lp():
+            return _actor_loss(actor, critic_target if w["judge"] == "target" else critic, obs)
+
+        def step_critic(loss):
+            if w["zero_critic"]:
+                critic_opt.zero_grad()
+            loss.backward()
+            for _ in range(w["critic_steps"]):
+                critic_opt.step()
+
+        def step_actor(loss):
+            if w["zero_actor"]:
+                actor_opt.zero_grad()
+            loss.backward()
+            for _ in range(w["actor_steps"]):
+                actor_opt.step()
+
+        if w["joint"]:
+            loss_q, loss_pi = lq(), lp()
+            critic_opt.zero_grad()
+            actor_opt.zero_grad()
+            loss_q.backward()
+            loss_pi.backward()
+            critic_opt.step()
+            actor_opt.step()
+        elif w["actor_first"]:
+            loss_pi = lp()
+            step_actor(loss_pi)
+            loss_q = lq()
+            step_critic(loss_q)
+        else:
+            loss_q = lq()
+            step_critic(loss_q)
+            loss_pi = lp()
+            step_actor(loss_pi)
+        if not w["soft_first"]:
+            soft()
+        out = {"q,pi": (loss_q.item(), loss_pi.item()), "pi,q": (loss_pi.item(), loss_q.item()),
+               "none": None, "sum": loss_q.item() + loss_pi.item()}  # fmt: skip
+        return out[w["returns"]]
+
+    return step
+
+
+def _named(name, **change):
+    fn = _variant(**change)
+    fn.__name__ = fn.__qualname__ = name
+    return fn
+
+
+ls_actor_first = _named("ls_actor_first", actor_first=True)
+ls_joint = _named("ls_joint", joint=True)
+ls_no_critic_zero = _named("ls_no_critic_zero", zero_critic=False)
+ls_no_actor_zero = _named("ls_no_actor_zero", zero_actor=False)
+ls_grad_targets = _named("ls_grad_targets", grad_targets=True)
+ls_online_targets = _named("ls_online_targets", targets="online")
+ls_soft_first = _named("ls_soft_first", soft_first=True)
+ls_tau_swapped = _named("ls_tau_swapped", tau=lambda t: 1 - t)
+ls_hard_copy = _named("ls_hard_copy", tau=lambda t: 1.0)
+ls_tau_fixed = _named("ls_tau_fixed", tau=lambda t: 0.005)
+ls_only_critic_target = _named("ls_only_critic_target", soft="critic")
+ls_no_soft = _named("ls_no_soft", soft="none")
+ls_critic_twice = _named("ls_critic_twice", critic_steps=2)
+ls_no_actor_step = _named("ls_no_actor_step", actor_steps=0)
+ls_target_judge = _named("ls_target_judge", judge="target")
+ls_broadcast = _named("ls_broadcast", broadcast=True)
+ls_losses_swapped = _named("ls_losses_swapped", returns="pi,q")
+ls_no_return = _named("ls_no_return", returns="none")
+ls_one_number = _named("ls_one_number", returns="sum")
+ls_new_optimizer = _named("ls_new_optimizer", new_opt=True)
+ls_fixed_gamma = _named("ls_fixed_gamma", gamma=0.99)
+ls_swapped_optimizers = _named("ls_swapped_optimizers", swap_opts=True)
+
+
+def ls_in_place_rewards(actor, critic, actor_target, critic_target, a_opt, c_opt, batch, g, t):
+    batch[2].mul_(1.0)  # harmless value, but writes into the batch
+    batch[2].add_(0.5)
+    return ls_ok(actor, critic, actor_target, critic_target, a_opt, c_opt, batch, g, t)
+
+
 CORRECT = {
     "discounted_returns": [dr_ok, dr_ok_matrix, dr_ok_list, dr_ok_torch],
     "ddpg_targets": [pt_ok, pt_ok_detach, pt_ok_where, pt_ok_inference],
     "critic_loss": [cl_ok, cl_ok_mse, cl_ok_view],
+    "ddpg_learn_step": [ls_ok, ls_ok_tensors, ls_ok_grads_zeroed_after],
     "actor_loss": [al_ok, al_ok_sum, al_ok_neg_mean, al_ok_view],
     "ou_noise_step": [ou_ok, ou_ok_normal, ou_ok_float32, ou_ok_copy],
 }
@@ -394,5 +577,30 @@ WRONG = {
         (ou_drift_no_dt, "drift is missing dt"),
         (ou_variance, "σ²·dt"),
         (ou_increment, "returns only the increment"),
+    ],
+    "ddpg_learn_step": [
+        (ls_actor_first, "the actor stepped before the critic"),
+        (ls_joint, "the actor's loss moved the critic"),
+        (ls_no_critic_zero, "the actor's loss moved the critic: the critic's gradients were not"),
+        (ls_no_actor_zero, "the actor's gradients were not zeroed"),
+        (ls_grad_targets, "the targets carried a gradient"),
+        (ls_online_targets, "instead of the target networks"),
+        (ls_soft_first, "updated before the gradient steps"),
+        (ls_tau_swapped, "τ is on the wrong side"),
+        (ls_hard_copy, "copied from the networks, ignoring τ"),
+        (ls_tau_fixed, "its soft update used τ = 0.005, not the tau argument"),
+        (ls_only_critic_target, "only the target critic was updated"),
+        (ls_no_soft, "the target networks did not move"),
+        (ls_critic_twice, "the critic's optimiser stepped 2 times"),
+        (ls_no_actor_step, "the actor's optimiser you were given never stepped"),
+        (ls_target_judge, "the actor's loss used the target critic"),
+        (ls_broadcast, "broadcasts (B, 1) − (B,)"),
+        (ls_losses_swapped, "losses in the wrong order"),
+        (ls_no_return, "returned None"),
+        (ls_one_number, "expected the two losses"),
+        (ls_new_optimizer, "the critic's optimiser you were given never stepped"),
+        (ls_fixed_gamma, "γ = 0.99 instead of the gamma argument"),
+        (ls_swapped_optimizers, "the actor's optimiser you were given never stepped"),
+        (ls_in_place_rewards, "changed its input batch in place"),
     ],
 }
