@@ -19,7 +19,16 @@ CONTRACT = {
         "sarsa_update",
     ],
     "02_dqn": ["decay_epsilon", "dqn_targets", "dqn_loss", "soft_update"],
-    "03_ddpg": ["discounted_returns", "ddpg_targets", "critic_loss", "actor_loss", "ou_noise_step"],
+    "03_ddpg": [
+        "discounted_returns",
+        "ddpg_targets",
+        "critic_loss",
+        "actor_loss",
+        "ou_noise_step",
+        "predict_ou_correlation_time",
+        "ddpg_learn_step",
+        "predict_broadcast_bug",
+    ],
     "04_pendulum": ["pendulum_acceleration", "pendulum_reward", "torque_from_index"],
     "05_acc": [
         "car_transfer_function",

@@ -13,6 +13,10 @@ import torch
 
 from rlcourse.agents.ddpg import actor_loss, critic_loss, ddpg_targets
 from rlcourse.agents.reinforce import discounted_returns
+from rlcourse.checks.ddpg_questions import (
+    check_predict_broadcast_bug,
+    check_predict_ou_correlation_time,
+)
 from rlcourse.checks.ddpg_step import check_ddpg_learn_step
 from rlcourse.checks.dqn import (
     BROADCAST_HINT,
@@ -47,6 +51,8 @@ __all__ = [
     "check_actor_loss",
     "check_ou_noise_step",
     "check_ddpg_learn_step",
+    "check_predict_broadcast_bug",
+    "check_predict_ou_correlation_time",
 ]
 
 

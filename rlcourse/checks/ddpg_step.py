@@ -1,4 +1,4 @@
-"""Check of exercise 3.6: one DDPG learning step (lecture steps 5-8) assembled by the student.
+"""Check of exercise 3.7: one DDPG learning step (lecture steps 5-8) assembled by the student.
 
 The student's ``ddpg_learn_step(actor, critic, actor_target, critic_target, actor_optimizer,
 critic_optimizer, batch, gamma, tau)`` runs on small seeded networks with their own optimisers
@@ -572,7 +572,7 @@ def _check_losses(c: Check, got: tuple, want: _After, inputs: dict) -> None:
     )
 
 
-@exercise("ddpg_learn_step", "03_ddpg", "3.6", "One DDPG learning step", ddpg_learn_step)
+@exercise("ddpg_learn_step", "03_ddpg", "3.7", "One DDPG learning step", ddpg_learn_step)
 def check_ddpg_learn_step(fn: Any) -> None:
     """Check ``ddpg_learn_step(actor, critic, actor_target, critic_target, actor_optimizer,
     critic_optimizer, batch, gamma, tau) -> (critic loss, actor loss)``: steps 5-8."""

@@ -516,11 +516,53 @@ def ls_in_place_rewards(actor, critic, actor_target, critic_target, a_opt, c_opt
     return ls_ok(actor, critic, actor_target, critic_target, a_opt, c_opt, batch, g, t)
 
 
+# --------------------------------------------------------------------------- questions 3.6, 3.8
+
+
+def _answer(value, name):
+    def answer():
+        return value
+
+    answer.__name__ = answer.__qualname__ = name
+    return answer
+
+
+PREDICT_BROADCAST_OK = [
+    _answer("fails", "bb_fails"),
+    _answer(" Fails\n", "bb_fails_spaced"),
+    _answer("FAILS", "bb_fails_upper"),
+]
+PREDICT_BROADCAST_WRONG = [
+    (_answer("same", "bb_same"), '"same"'),
+    (_answer("slower", "bb_slower"), '"slower"'),
+    (_answer("error", "bb_error"), '"error"'),
+    (_answer("it fails", "bb_sentence"), "is not one of the choices"),
+    (_answer(None, "bb_none"), "expected one of the choices as a string"),
+    (_answer(3, "bb_number"), "expected one of the choices as a string"),
+]
+PREDICT_OU_OK = [
+    _answer(1 / 0.15, "ou_time_exact"),
+    _answer(6.64, "ou_time_discrete"),
+    _answer(np.float32(6.7), "ou_time_numpy"),
+    _answer(torch.tensor(6.5), "ou_time_tensor"),
+]
+PREDICT_OU_WRONG = [
+    (_answer(0.15, "ou_time_theta"), "is not the value the experiment gives"),
+    (_answer(133, "ou_time_steps"), "is not the value the experiment gives"),
+    (_answer(1.0, "ou_time_preset"), "is not the value the experiment gives"),
+    (_answer(20.0, "ou_time_episode"), "is not the value the experiment gives"),
+    (_answer(None, "ou_time_none"), "returned None"),
+    (_answer("6.67", "ou_time_str"), "expected a number"),
+]
+
+
 CORRECT = {
     "discounted_returns": [dr_ok, dr_ok_matrix, dr_ok_list, dr_ok_torch],
     "ddpg_targets": [pt_ok, pt_ok_detach, pt_ok_where, pt_ok_inference],
     "critic_loss": [cl_ok, cl_ok_mse, cl_ok_view],
     "ddpg_learn_step": [ls_ok, ls_ok_tensors, ls_ok_grads_zeroed_after],
+    "predict_broadcast_bug": PREDICT_BROADCAST_OK,
+    "predict_ou_correlation_time": PREDICT_OU_OK,
     "actor_loss": [al_ok, al_ok_sum, al_ok_neg_mean, al_ok_view],
     "ou_noise_step": [ou_ok, ou_ok_normal, ou_ok_float32, ou_ok_copy],
 }
@@ -603,4 +645,6 @@ WRONG = {
         (ls_swapped_optimizers, "the actor's optimiser you were given never stepped"),
         (ls_in_place_rewards, "changed its input batch in place"),
     ],
+    "predict_broadcast_bug": PREDICT_BROADCAST_WRONG,
+    "predict_ou_correlation_time": PREDICT_OU_WRONG,
 }
