@@ -4,6 +4,7 @@ import time
 
 import numpy as np
 import pytest
+import torch
 from check_impls import acc, dqn
 from check_impls.harness import first_line, run
 
@@ -55,6 +56,9 @@ def test_registry_follows_the_contract_order_and_numbers():
 
 @pytest.mark.parametrize("name", list(checks.EXERCISES))
 def test_reference_passes_quickly(name):
+    # the first torch optimiser of a process imports torch._dynamo (seconds, once per process;
+    # a notebook has made its agents' optimisers by then): not the check's own time
+    torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.1)
     start = time.process_time()  # CPU time: other processes on a busy machine do not count
     message, printed = run(name, checks.EXERCISES[name].reference)
     elapsed = time.process_time() - start

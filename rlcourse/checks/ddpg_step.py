@@ -14,6 +14,8 @@ misplaced, ...), so the message names it.
 
 from __future__ import annotations
 
+import copy
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +26,6 @@ from rlcourse.agents.ddpg import ddpg_learn_step
 from rlcourse.checks.dqn import BROADCAST_HINT, _t
 from rlcourse.checks.feedback import Check, Hint, as_number, describe_type, fmt
 from rlcourse.checks.nets import CheckActor, CheckCritic
-from rlcourse.checks.optimizers import describe
 from rlcourse.checks.registry import exercise
 from rlcourse.checks.values import ModuleValue, OptimizerValue
 
@@ -83,17 +84,23 @@ def _cases(rng: np.random.Generator) -> list[_Case]:
     return out
 
 
-def _setup(case: _Case) -> tuple[list[torch.nn.Module], list[torch.optim.Optimizer]]:
+@functools.lru_cache(maxsize=8)
+def _prototype(optimizer: str, seeds: tuple[int, ...]) -> tuple[list, list]:
     nets = [
-        CheckActor(seed=case.seeds[0]),
-        CheckCritic(seed=case.seeds[1]),
-        CheckActor(seed=case.seeds[2]),  # targets differ from the networks, so that using one
-        CheckCritic(seed=case.seeds[3]),  # for the other shows
+        CheckActor(seed=seeds[0]),
+        CheckCritic(seed=seeds[1]),
+        CheckActor(seed=seeds[2]),  # targets differ from the networks, so that using one
+        CheckCritic(seed=seeds[3]),  # for the other shows
     ]
-    make = torch.optim.SGD if case.optimizer == "sgd" else torch.optim.Adam
-    lr_actor, lr_critic = LR[case.optimizer]
+    make = torch.optim.SGD if optimizer == "sgd" else torch.optim.Adam
+    lr_actor, lr_critic = LR[optimizer]
     opts = [make(nets[0].parameters(), lr=lr_actor), make(nets[1].parameters(), lr=lr_critic)]
     return nets, opts
+
+
+def _setup(case: _Case) -> tuple[list[torch.nn.Module], list[torch.optim.Optimizer]]:
+    """Fresh networks and optimisers of ``case`` (copies: building them is the slow part)."""
+    return copy.deepcopy(_prototype(case.optimizer, case.seeds))
 
 
 def _tensors(batch: dict) -> tuple[torch.Tensor, ...]:
@@ -112,18 +119,23 @@ def _calls(cases: list[_Case]) -> list[tuple[tuple, dict, dict]]:
 
 
 def _inputs(case: _Case, k: int) -> dict[str, Any]:
-    nets, opts = _setup(case)
     batch = case.batches[k]
     rows = ", ".join(str(i) for i in np.flatnonzero(batch["terminated"]))
     b = len(batch["rewards"])
-    shown: dict[str, Any] = dict(zip(NETS, nets, strict=True))
-    shown["actor_optimizer"] = describe(opts[0], "the actor")
-    shown["critic_optimizer"] = describe(opts[1], "the critic")
-    shown["batch"] = (
-        f"(obs ({b}, 3), actions ({b}, 1), rewards ({b},), next_obs ({b}, 3), "
-        f"terminated ({b},)): rows {rows} terminal"
-    )
-    shown["gamma"], shown["tau"] = case.gamma, case.tau
+    kind = "SGD" if case.optimizer == "sgd" else "Adam"
+    lr_actor, lr_critic = LR[case.optimizer]
+    shown: dict[str, Any] = {
+        "actor": f"CheckActor(seed={case.seeds[0]}): obs (B, 3) → action (B, 1)",
+        "critic": f"CheckCritic(seed={case.seeds[1]}): (obs (B, 3), action (B, 1)) → (B, 1)",
+        "actor_target": f"CheckActor(seed={case.seeds[2]}), not a copy of the actor",
+        "critic_target": f"CheckCritic(seed={case.seeds[3]}), not a copy of the critic",
+        "actor_optimizer": f"{kind}(lr={lr_actor}) over the actor's parameters",
+        "critic_optimizer": f"{kind}(lr={lr_critic}) over the critic's parameters",
+        "batch": f"(obs ({b}, 3), actions ({b}, 1), rewards ({b},), next_obs ({b}, 3), "
+        f"terminated ({b},)): rows {rows} terminal",
+        "gamma": case.gamma,
+        "tau": case.tau,
+    }
     if k:
         shown["call"] = "the 2nd learning step in a row on the same networks and optimisers"
     return shown
