@@ -4,6 +4,7 @@ import time
 
 import numpy as np
 import pytest
+import torch
 from check_impls import acc, dqn
 from check_impls.harness import first_line, run
 
@@ -21,7 +22,16 @@ CONTRACT = {
         "predict_cliff_paths",
     ],
     "02_dqn": ["decay_epsilon", "dqn_targets", "dqn_loss", "soft_update"],
-    "03_ddpg": ["discounted_returns", "ddpg_targets", "critic_loss", "actor_loss", "ou_noise_step"],
+    "03_ddpg": [
+        "discounted_returns",
+        "ddpg_targets",
+        "critic_loss",
+        "actor_loss",
+        "ou_noise_step",
+        "predict_ou_correlation_time",
+        "ddpg_learn_step",
+        "predict_broadcast_bug",
+    ],
     "04_pendulum": [
         "pendulum_acceleration",
         "pendulum_reward",
@@ -56,6 +66,9 @@ def test_registry_follows_the_contract_order_and_numbers():
 
 @pytest.mark.parametrize("name", list(checks.EXERCISES))
 def test_reference_passes_quickly(name):
+    # the first torch optimiser of a process imports torch._dynamo (seconds, once per process;
+    # a notebook has made its agents' optimisers by then): not the check's own time
+    torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.1)
     start = time.process_time()  # CPU time: other processes on a busy machine do not count
     message, printed = run(name, checks.EXERCISES[name].reference)
     elapsed = time.process_time() - start
