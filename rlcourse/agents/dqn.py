@@ -21,7 +21,7 @@ from rlcourse.agents.networks import q_network, seeded, soft_update
 from rlcourse.buffers import ReplayBuffer
 from rlcourse.exploration import decay_epsilon, epsilon_greedy
 
-__all__ = ["dqn_targets", "dqn_loss", "DQNConfig", "DQN_PRESETS", "DQNAgent"]
+__all__ = ["dqn_targets", "dqn_loss", "dqn_learn_step", "DQNConfig", "DQN_PRESETS", "DQNAgent"]
 
 
 def dqn_targets(rewards: Tensor, next_q_target: Tensor, terminated: Tensor, gamma: float) -> Tensor:
@@ -55,6 +55,31 @@ def dqn_loss(q_values: Tensor, actions: Tensor, targets: Tensor) -> Tensor:
     """
     q_taken = q_values.gather(1, actions.long().unsqueeze(1)).squeeze(1)  # Q(S_i, A_i), (B,)
     return ((targets - q_taken) ** 2).mean()  # eq. 4.3
+
+
+def dqn_learn_step(
+    q_network: nn.Module,
+    target_network: nn.Module,
+    optimizer: torch.optim.Optimizer,
+    batch: Any,
+    gamma: float,
+    tau: float,
+) -> float:
+    """Steps 5-7 of the DQN algorithm (lecture 4.4.2) on one sampled mini-batch.
+
+    ``batch`` has ``obs``, ``actions``, ``rewards``, ``next_obs`` and ``terminated`` (a
+    :class:`rlcourse.buffers.ReplayBatch`); ``optimizer`` steps ``q_network``'s parameters.
+    Changes both networks and the optimizer in place; returns the loss before the step.
+    """
+    with torch.no_grad():  # step 5: the targets are constants, no gradient into φ_t
+        next_q_target = target_network(batch.next_obs)  # Q_t(S', ·), (M, n_actions)
+        targets = dqn_targets(batch.rewards, next_q_target, batch.terminated, gamma)  # eq. 4.2
+    loss = dqn_loss(q_network(batch.obs), batch.actions, targets)  # eq. 4.3
+    optimizer.zero_grad()  # step 6: one gradient step on L
+    loss.backward()
+    optimizer.step()
+    soft_update(target_network, q_network, tau)  # step 7, eq. 4.4, after the critic moved
+    return float(loss.item())
 
 
 @dataclasses.dataclass
@@ -145,6 +170,24 @@ DQN_PRESETS: dict[str, DQNConfig] = {
 }
 
 
+def _check_learn_step_settings(c: DQNConfig, replaced_pieces: bool) -> None:
+    """A learning-step function does steps 5-7 itself: refuse settings it would ignore."""
+    problems = []
+    if replaced_pieces:
+        problems.append("td_target_fn / loss_fn / soft_update_fn (call them inside it instead)")
+    if c.double_dqn:
+        problems.append("double_dqn=True (set double_dqn=False)")
+    if c.max_grad_norm is not None:
+        problems.append(f"max_grad_norm={c.max_grad_norm} (set max_grad_norm=None)")
+    if c.target_update_frequency != 1:
+        problems.append(f"target_update_frequency={c.target_update_frequency} (set it to 1)")
+    if problems:
+        raise ValueError(
+            "learn_step_fn does the whole update (targets, loss, gradient step, soft update), "
+            "so it cannot be combined with: " + "; ".join(problems)
+        )
+
+
 class DQNAgent(BaseAgent):
     """DQN (lecture 4.4.2): ε-greedy acting, a circular buffer, critic updates as configured.
 
@@ -152,6 +195,12 @@ class DQNAgent(BaseAgent):
     signature: ``td_target_fn`` (``dqn_targets``, eq. 4.2), ``loss_fn`` (``dqn_loss``, 4.3),
     ``soft_update_fn`` (``soft_update``, 4.4), ``decay_epsilon_fn`` (``decay_epsilon``, 4.5),
     ``policy_fn`` (``epsilon_greedy``, 4.1).
+
+    ``learn_step_fn`` (``dqn_learn_step``'s signature) replaces steps 5-7 as a whole: it gets
+    the critic, the target critic, the optimizer, the mini-batch, γ and τ and returns the loss.
+    It then does all of the update, so it excludes the three functions it replaces, double
+    DQN, gradient clipping and a target update frequency other than 1. Without it (the
+    default) the agent runs its own step, with those options.
     """
 
     config_class = DQNConfig
@@ -168,6 +217,7 @@ class DQNAgent(BaseAgent):
         soft_update_fn: Callable[[nn.Module, nn.Module, float], None] = soft_update,
         decay_epsilon_fn: Callable[[float, float, float], float] = decay_epsilon,
         policy_fn: Callable[[np.ndarray, float, np.random.Generator], int] = epsilon_greedy,
+        learn_step_fn: Callable[..., float] | None = None,
     ) -> None:
         if not isinstance(action_space, gym.spaces.Discrete):
             raise TypeError(f"DQNAgent needs a Discrete action space, got {action_space}")
@@ -175,6 +225,12 @@ class DQNAgent(BaseAgent):
             raise TypeError(f"DQNAgent needs a 1-D Box observation space, got {observation_space}")
         super().__init__(observation_space, action_space, config, seed=seed)
         c = self.config
+        if learn_step_fn is not None:
+            _check_learn_step_settings(
+                c, td_target_fn is not dqn_targets or loss_fn is not dqn_loss
+                or soft_update_fn is not soft_update
+            )
+        self.learn_step_fn = learn_step_fn
         self.td_target_fn, self.loss_fn = td_target_fn, loss_fn
         self.soft_update_fn, self.decay_epsilon_fn = soft_update_fn, decay_epsilon_fn
         self.policy_fn = policy_fn
@@ -235,6 +291,17 @@ class DQNAgent(BaseAgent):
         """One learning step: steps 4-8 of the DQN algorithm (lecture 4.4.2)."""
         c = self.config
         batch = self.buffer.sample(c.batch_size, self.rng)  # M experiences, uniformly
+        if self.learn_step_fn is not None:  # steps 5-7 by the given function
+            loss_value = float(
+                self.learn_step_fn(
+                    self.q_network, self.target_network, self.optimizer, batch, c.gamma, c.tau
+                )
+            )
+            self.learn_steps += 1
+            self.epsilon = float(
+                self.decay_epsilon_fn(self.epsilon, c.epsilon_decay, c.epsilon_min)
+            )
+            return {"loss": loss_value, "epsilon": self.epsilon}
         with torch.no_grad():
             next_q_target = self.target_network(batch.next_obs)  # Q_t(S', ·), (M, n_actions)
             if c.double_dqn:  # keep only Q_t(S', argmax_a' Q(S', a')): the max then picks it

@@ -15,8 +15,9 @@ Record format (one dict per call)::
      "skipped": str (only on calls not run: after a timeout, an error, or the batch budget)}
 
 where a value V is None, bool, int, float, str, or a dict with a "kind" key: "ndarray" and
-"npscalar" (``array``), "tensor", "module", "generator", "tf", "ss", "tuple", "list", "dict",
-"object" (type name and a capped repr).
+"npscalar" (``array``), "tensor", "module" (parameters, buffers, gradients), "optimizer" (a
+torch optimizer's hyper-parameters and per-parameter state, see :func:`_optimizer_record`),
+"generator", "tf", "ss", "tuple", "list", "dict", "object" (type name and a capped repr).
 """
 
 from __future__ import annotations
@@ -104,17 +105,21 @@ def _tensor_record(t: Any) -> dict[str, Any]:
 
 
 def _module_record(m: Any) -> dict[str, Any]:
-    params, flags, leaf = {}, {}, {}
+    params, flags, leaf, grads = {}, {}, {}, {}
     for name, p in m.named_parameters(recurse=True, remove_duplicate=False):
         params[name] = _plain_array(p.detach().cpu().numpy())
         flags[name] = bool(p.requires_grad)
         leaf[name] = bool(p.is_leaf)
+        g = p.grad
+        grads[name] = None if g is None else _plain_array(g.detach().cpu().numpy())
     buffers = {}
     for name, b in m.named_buffers(recurse=True, remove_duplicate=False):
         if b is not None:
             buffers[name] = _plain_array(b.detach().cpu().numpy())
     if any(v is None for v in params.values()) or any(v is None for v in buffers.values()):
         raise TypeError("module state too large or of an unsupported dtype")
+    if any(v is None and p.grad is not None for v, p in zip(grads.values(), m.parameters())):
+        raise TypeError("module gradient too large or of an unsupported dtype")
     return {
         "kind": "module",
         "type": _type_name(m),
@@ -122,7 +127,46 @@ def _module_record(m: Any) -> dict[str, Any]:
         "buffers": buffers,
         "requires_grad": flags,
         "is_leaf": leaf,
+        "grads": grads,
     }
+
+
+def _hyper_value(v: Any) -> Any:
+    """A hyper-parameter as a JSON scalar (a 0-d tensor ``lr`` as a float, betas as a list)."""
+    import torch
+
+    if v is None or isinstance(v, bool | int | float | str):
+        return v
+    if isinstance(v, torch.Tensor) and v.numel() == 1:
+        return float(v.detach().cpu())
+    if isinstance(v, tuple | list) and len(v) <= 8:
+        return [_hyper_value(x) for x in v]
+    return _short(_safe_repr(v), 100)
+
+
+def _optimizer_record(opt: Any) -> dict[str, Any]:
+    """A torch optimizer as data. Its parameters are numbered in the order of its param groups
+    (for ``Adam(net.parameters())``: the order of ``net.parameters()``); ``state`` holds, per
+    number, the optimizer's tensors and numbers for that parameter (Adam: ``step``,
+    ``exp_avg``, ``exp_avg_sq``), or nothing when it has not stepped it yet."""
+    groups, state, index = [], [], 0
+    for group in opt.param_groups:
+        params = list(group["params"])
+        hyper = {str(k): _hyper_value(v) for k, v in group.items() if k != "params"}
+        groups.append({"hyper": hyper, "params": list(range(index, index + len(params)))})
+        for p in params:
+            entry = {}
+            for key, value in opt.state.get(p, {}).items():
+                if hasattr(value, "detach"):
+                    arr = _plain_array(value.detach().cpu().numpy())
+                    if arr is None:
+                        raise TypeError("optimizer state too large or of an unsupported dtype")
+                    entry[str(key)] = arr
+                elif isinstance(value, bool | int | float):
+                    entry[str(key)] = np.asarray(value)
+            state.append(entry)
+        index += len(params)
+    return {"kind": "optimizer", "type": _type_name(opt), "groups": groups, "state": state}
 
 
 def _json_like(obj: Any, depth: int = 0) -> Any:
@@ -206,6 +250,8 @@ def _encode_inner(obj: Any, depth: int) -> Any:
 
         if isinstance(obj, torch.nn.Module):
             return _module_record(obj)
+        if isinstance(obj, torch.optim.Optimizer):
+            return _optimizer_record(obj)
         if isinstance(obj, torch.Tensor):
             return _tensor_record(obj)
     if "control" in sys.modules:

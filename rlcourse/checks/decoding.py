@@ -24,6 +24,7 @@ from rlcourse.checks.values import (
     GeneratorValue,
     ModuleValue,
     OpaqueValue,
+    OptimizerValue,
     StateSpaceValue,
     TensorValue,
     TransferFunctionValue,
@@ -118,13 +119,21 @@ def decode(obj: Any, depth: int = 0) -> Any:
         params = _array_dict(obj["params"])
         flags = {_str(k, 300): _bool(v) for k, v in _dict(obj["requires_grad"]).items()}
         leaf = {_str(k, 300): _bool(v) for k, v in _dict(obj["is_leaf"]).items()}
+        grads = {
+            _str(k, 300): (None if v is None else _array(v).copy())
+            for k, v in _dict(obj.get("grads", {})).items()
+        }
+        _need(grads.keys() <= params.keys(), "gradient of an unknown parameter")
         return ModuleValue(
             type=_str(obj["type"], 200),
             params=params,
             buffers=_array_dict(obj["buffers"]),
             requires_grad=flags,
             is_leaf=leaf,
+            grads=grads,
         )
+    if kind == "optimizer":
+        return _optimizer(obj)
     if kind == "generator":
         return GeneratorValue(state=_state(obj["state"]))
     if kind == "tf":
@@ -137,6 +146,37 @@ def decode(obj: Any, depth: int = 0) -> Any:
     if kind == "object":
         return OpaqueValue(type=_str(obj["type"], 200), repr=_str(obj["repr"], 400))
     raise _Invalid(f"unknown value kind {str(kind)[:40]!r}")
+
+
+def _hyper(obj: Any, depth: int = 0) -> Any:
+    _need(depth <= 1, "hyper-parameter nested too deeply")
+    if obj is None or type(obj) in (bool, int, float):
+        return obj
+    if type(obj) is str:
+        return _str(obj, 200)
+    _need(type(obj) is list and len(obj) <= 8, "bad hyper-parameter")
+    return tuple(_hyper(x, depth + 1) for x in obj)
+
+
+def _optimizer(obj: Any) -> OptimizerValue:
+    groups, state = obj["groups"], obj["state"]
+    _need(type(groups) is list and len(groups) <= 64, "optimizer groups")
+    _need(type(state) is list and len(state) <= MAX_ITEMS, "optimizer state")
+    hyper, params = [], []
+    for group in groups:
+        g = _dict(group)
+        hyper.append({_str(k, 100): _hyper(v) for k, v in _dict(g["hyper"]).items()})
+        idx = g["params"]
+        _need(type(idx) is list and all(type(i) is int for i in idx), "optimizer params")
+        params.append(tuple(idx))
+    flat = [i for group in params for i in group]
+    _need(flat == list(range(len(state))), "optimizer parameters are not numbered in order")
+    return OptimizerValue(
+        type=_str(obj["type"], 200),
+        hyper=tuple(hyper),
+        params=tuple(params),
+        state=tuple(_array_dict(s) for s in state),
+    )
 
 
 def _dict(obj: Any) -> dict:

@@ -1,4 +1,5 @@
-"""Checks for notebook 02_dqn: ε decay (eq. 4.5), targets (4.2), loss (4.3), soft update (4.4)."""
+"""Checks for notebook 02_dqn: ε decay (eq. 4.5), targets (4.2), loss (4.3), soft update (4.4)
+and the learning step that puts them together (steps 5–7 of the algorithm)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from rlcourse.agents.dqn import dqn_loss, dqn_targets
+from rlcourse.agents.dqn import dqn_learn_step, dqn_loss, dqn_targets
 from rlcourse.agents.networks import soft_update
 from rlcourse.checks import sandbox
 from rlcourse.checks.feedback import (
@@ -27,7 +28,13 @@ from rlcourse.checks.registry import exercise
 from rlcourse.checks.values import CallResult, ExceptionInfo, ModuleValue, TensorValue
 from rlcourse.exploration import decay_epsilon
 
-__all__ = ["check_decay_epsilon", "check_dqn_targets", "check_dqn_loss", "check_soft_update"]
+__all__ = [
+    "check_decay_epsilon",
+    "check_dqn_targets",
+    "check_dqn_loss",
+    "check_soft_update",
+    "check_dqn_learn_step",
+]
 
 BROADCAST_HINT = (
     "a (B, 1) column minus a (B,) row broadcasts to (B, B) without any error; keep every "
@@ -662,3 +669,314 @@ def check_soft_update(fn: Any) -> None:
                 ),
             )
     c.passed()
+
+
+# --------------------------------------------------------------------------- 2.5 dqn_learn_step
+
+_STEPS_HINT = (
+    "steps 5–7 in this order: targets y (eq. 4.2) under torch.no_grad() from the TARGET "
+    "critic; the loss L (eq. 4.3) from the critic; optimizer.zero_grad(), loss.backward(), "
+    "optimizer.step() once; then the soft update of the target critic (eq. 4.4)."
+)
+_WARM_STEPS = 3  # the optimizer has stepped this often before the call, as in an agent
+
+
+def _learn_case(rng: np.random.Generator) -> dict[str, Any]:
+    """Critic, target critic, a warm Adam with a stale gradient left in .grad, a mini-batch."""
+    from rlcourse.buffers import ReplayBatch
+    from rlcourse.checks.nets import CheckQNet
+
+    seeds = [int(s) for s in rng.integers(2**31, size=3)]
+    q_net, target_net = CheckQNet(seed=seeds[0]), CheckQNet(seed=seeds[1])
+    optimizer = torch.optim.Adam(q_net.parameters(), lr=0.02)
+    gen = torch.Generator().manual_seed(seeds[2])
+    x = torch.randn(8, 3, generator=gen)
+    for _ in range(_WARM_STEPS):  # earlier learning steps: Adam's moments are not zero
+        optimizer.zero_grad()
+        (q_net(x) ** 2).mean().backward()
+        optimizer.step()
+    for p in q_net.parameters():  # what the last step left behind
+        p.grad = torch.randn(p.shape, generator=gen)
+    b = 5
+    batch = ReplayBatch(
+        obs=_t(rng.normal(size=(b, 3))),
+        actions=torch.as_tensor(rng.integers(0, 2, size=b), dtype=torch.int64),
+        rewards=_t(rng.normal(size=b).round(2)),
+        next_obs=_t(rng.normal(size=(b, 3))),
+        terminated=_t((rng.random(b) < 0.3).astype(np.float32)),
+    )
+    gamma = round(float(rng.uniform(0.8, 0.99)), 2)
+    tau = round(float(rng.uniform(0.2, 0.5)), 2)
+    return {
+        "q_network": q_net,
+        "target_network": target_net,
+        "optimizer": optimizer,
+        "batch": batch,
+        "gamma": gamma,
+        "tau": tau,
+    }
+
+
+def _copied(case: dict[str, Any]) -> dict[str, Any]:
+    import pickle
+
+    return pickle.loads(pickle.dumps(case))  # one pickle: the optimizer keeps its parameters
+
+
+def _learn_variant(case: dict[str, Any], **mistake: Any) -> tuple:
+    """Steps 5–7 on a copy of ``case``, the right way or with one ``mistake``; returns
+    (critic params, target params, optimizer steps, returned loss)."""
+    k = _copied(case)
+    q, t, opt, batch = k["q_network"], k["target_network"], k["optimizer"], k["batch"]
+    gamma, tau = k["gamma"], k["tau"]
+    soft = mistake.get("soft", "after")
+    if soft == "before":
+        soft_update(t, q, tau)
+    source = q if mistake.get("targets_from") == "online" else t
+    with torch.set_grad_enabled(bool(mistake.get("target_grad"))):
+        y = dqn_targets(batch.rewards, source(batch.next_obs), batch.terminated, gamma)
+    loss = dqn_loss(q(batch.obs), batch.actions, y)
+    if mistake.get("zero_grad", "before") == "before":
+        opt.zero_grad()
+    loss.backward()
+    if mistake.get("zero_grad") == "after":
+        opt.zero_grad()
+    for _ in range(mistake.get("steps", 1)):
+        opt.step()
+    if soft == "after":
+        soft_update(t, q, tau)
+    elif soft == "swapped":
+        soft_update(q, t, tau)
+    elif soft == "copy":
+        soft_update(t, q, 1.0)
+    value = loss.item()
+    if mistake.get("loss_after"):
+        with torch.no_grad():
+            value = dqn_loss(q(batch.obs), batch.actions, y).item()
+    steps = [int(opt.state[p]["step"]) if p in opt.state else 0 for p in q.parameters()]
+    has_grad = [p.grad is not None for p in q.parameters()]
+    return _net_params(q), _net_params(t), steps, value, has_grad
+
+
+class Shown:
+    """An input shown by a description (the optimizer: what it is, not its tensors)."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def __repr__(self) -> str:
+        return self.text
+
+
+def _learn_inputs(case: dict[str, Any]) -> dict[str, Any]:
+    """The inputs block of a message: the batch by field, the optimizer described."""
+    batch = case["batch"]
+    return {
+        "q_network": case["q_network"],
+        "target_network": case["target_network"],
+        "optimizer": Shown(
+            f"Adam(q_network.parameters(), lr=0.02) that has taken {_WARM_STEPS} steps; the "
+            "last one left a gradient in .grad"
+        ),
+        **{f"batch.{k}": getattr(batch, k) for k in batch._fields},
+        "gamma": case["gamma"],
+        "tau": case["tau"],
+    }
+
+
+_LEARN_MISTAKES: list[tuple[dict[str, Any], str, str | Hint]] = [
+    (
+        {"zero_grad": None},
+        "never calls optimizer.zero_grad(): the new gradient was added to the one left over "
+        "from the previous learning step",
+        Hint(
+            "loss.backward() ADDS to .grad; step 6 is one gradient step on this mini-batch's "
+            "loss (eq. 4.3) only, so clear the old gradient first.",
+            fix="optimizer.zero_grad()\nloss.backward()\noptimizer.step()",
+        ),
+    ),
+    (
+        {"zero_grad": "after"},
+        "calls optimizer.zero_grad() between loss.backward() and optimizer.step(): the step "
+        "had no gradient to follow",
+        Hint(
+            "zero_grad() clears what backward() just computed; step 6 is zero_grad(), "
+            "backward(), step(), in that order.",
+            fix="optimizer.zero_grad()\nloss.backward()\noptimizer.step()",
+        ),
+    ),
+    (
+        {"steps": 0},
+        "never calls optimizer.step(): the gradient was computed but the critic did not move",
+        "loss.backward() only computes ∂L/∂φ; optimizer.step() is what changes φ (step 6).",
+    ),
+    (
+        {"steps": 2},
+        "calls optimizer.step() twice: the critic took two steps on one mini-batch",
+        "step 6 is ONE gradient step per learning step (the agent calls your function once "
+        "per learning step).",
+    ),
+    (
+        {"soft": "before"},
+        "does the soft update before the gradient step: the target critic moved towards the "
+        "critic as it was, not as it is after the step",
+        "step 7 (eq. 4.4: φ_t ← τ·φ + (1 − τ)·φ_t) uses the critic's NEW parameters: call the "
+        "soft update after optimizer.step().",
+    ),
+    (
+        {"soft": None},
+        "never updates the target critic: its parameters did not change",
+        "step 7 ends the learning step: the soft update of eq. 4.4 (your soft_update) after "
+        "the gradient step.",
+    ),
+    (
+        {"soft": "swapped"},
+        "moved the critic towards the target critic: the soft update's arguments are swapped",
+        "eq. 4.4 changes the TARGET: soft_update(target_network, q_network, tau).",
+    ),
+    (
+        {"soft": "copy"},
+        "copies the critic into the target critic, ignoring τ",
+        "eq. 4.4 blends with the smoothing factor τ passed in: φ_t ← τ·φ + (1 − τ)·φ_t.",
+    ),
+    (
+        {"targets_from": "online"},
+        "computes the targets with the critic q_network instead of the target critic",
+        "eq. 4.2 takes max_a' Q_t(S', a'; φ_t) from the TARGET critic: that is what keeps the "
+        "targets from moving with every step of the critic.",
+    ),
+    (
+        {"targets_from": "online", "target_grad": True},
+        "computes the targets with the critic q_network, and with autograd on: the gradient "
+        "also flowed through the targets",
+        "eq. 4.2 takes max_a' Q_t(S', a'; φ_t) from the TARGET critic, and the targets are "
+        "constants: compute them under torch.no_grad().",
+    ),
+    (
+        {"loss_after": True},
+        "returns the loss recomputed after the step, not the loss the step was taken on",
+        "return L of eq. 4.3 as computed for the gradient step: loss.item() of that tensor.",
+    ),
+]
+
+
+def _params_diff(got: dict, want: dict) -> str | None:
+    """The first parameter of ``got`` that differs from ``want`` (None: all close)."""
+    if got.keys() != want.keys():
+        return "the parameter names"
+    for k in want:
+        if got[k].shape != want[k].shape or not np.allclose(got[k], want[k], 1e-5, 1e-6):
+            return k
+    return None
+
+
+@exercise("dqn_learn_step", "02_dqn", "2.5", "DQN learning step", dqn_learn_step)
+def check_dqn_learn_step(fn: Any) -> None:
+    """Check ``dqn_learn_step(q_network, target_network, optimizer, batch, gamma, tau) ->
+    float``: steps 5–7 (eq. 4.2, 4.3, one optimizer step, eq. 4.4) on one mini-batch."""
+    c = Check("dqn_learn_step", fn)
+    cases = [_learn_case(c.rng) for _ in range(2)]
+    names = ("q_network", "target_network", "optimizer", "batch", "gamma", "tau")
+    results = c.call_many(
+        [(tuple(case[n] for n in names), {}) for case in cases],
+        lambda i: _learn_inputs(cases[i]),
+    )
+    for case, res in zip(cases, results, strict=True):
+        c.n_cases += 1
+        _check_learn_result(c, case, res)
+    c.passed()
+
+
+def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
+    from rlcourse.checks.values import OptimizerValue
+
+    q_ref, t_ref, steps_ref, loss_ref, _ = _learn_variant(case)
+    inputs = _learn_inputs(case)
+    value = res.value
+    if value is None:
+        c.fail(
+            "returns None: the learning step must return the loss",
+            inputs=inputs,
+            expected=f"the loss L of eq. 4.3 as a float ≈ {fmt(loss_ref)}",
+            hint="end with `return loss.item()` (the agent logs it, one number per step).",
+        )
+    if isinstance(value, TensorValue):
+        c.fail(
+            "returns a tensor, not a float",
+            inputs=inputs,
+            expected=f"a float ≈ {fmt(loss_ref)}",
+            got=value,
+            hint="the agent keeps one number per step: return loss.item(), which also lets "
+            "the tensor's autograd graph be freed.",
+        )
+    loss = c.number(value, inputs, expected=loss_ref)
+    q_after, t_after, opt_after = res.args[0], res.args[1], res.args[2]
+    if not isinstance(q_after, ModuleValue) or not isinstance(t_after, ModuleValue):
+        c.fail("replaced q_network or target_network by something else", inputs=inputs)
+    if not isinstance(opt_after, OptimizerValue):
+        c.fail("replaced the optimizer by something else", inputs=inputs)
+    grads_on_target = [k for k, g in t_after.grads.items() if g is not None and np.any(g)]
+    if grads_on_target:
+        c.fail(
+            "a gradient reached the target critic (its parameters have a .grad): the targets "
+            "were computed with autograd on",
+            inputs=inputs,
+            got=f".grad of target_network.{grads_on_target[0]} is not None",
+            hint=Hint(
+                "the targets y of eq. 4.2 are constants for the loss of eq. 4.3: compute "
+                "them under torch.no_grad(), so no graph leads back to φ_t.",
+                fix="with torch.no_grad():\n"
+                "    next_q = target_network(batch.next_obs)\n"
+                "    targets = dqn_targets(batch.rewards, next_q, batch.terminated, gamma)",
+            ),
+        )
+    steps = opt_after.steps()
+    has_grad = [q_after.grads.get(k) is not None for k in q_after.params]
+    for mistake, symptom, hint in _LEARN_MISTAKES:
+        q_w, t_w, steps_w, loss_w, has_grad_w = _learn_variant(case, **mistake)
+        if (
+            _params_diff(q_after.params, q_w) is None
+            and _params_diff(t_after.params, t_w) is None
+            and steps == steps_w
+            and has_grad == has_grad_w
+            and np.isclose(loss, loss_w, rtol=1e-5, atol=1e-6)
+        ):
+            c.fail(symptom, inputs=inputs, hint=hint)
+    if steps != steps_ref:
+        took = sorted(set(s - _WARM_STEPS for s in steps))
+        c.fail(
+            f"the optimizer passed in took {', '.join(map(str, took))} step(s) on this "
+            "mini-batch, not 1"
+            + (" (was a new optimizer made inside the function?)" if took == [0] else ""),
+            inputs=inputs,
+            expected=f"Adam's step count {steps_ref[0]} (it had taken {_WARM_STEPS} before)",
+            got=f"step counts {steps}",
+            hint="step 6: use the optimizer you are given, and call optimizer.step() once.",
+        )
+    bad = _params_diff(q_after.params, q_ref)
+    if bad is not None:
+        c.fail(
+            f"the critic's parameters after the step are not the expected ones ({bad})",
+            inputs=inputs,
+            expected=f"{bad} = {fmt(q_ref[bad])}" if bad in q_ref else None,
+            got=f"{fmt(q_after.params[bad])}" if bad in q_after.params else None,
+            hint=_STEPS_HINT,
+        )
+    bad = _params_diff(t_after.params, t_ref)
+    if bad is not None:
+        c.fail(
+            f"the target critic's parameters after the step are not the expected ones ({bad})",
+            inputs=inputs,
+            expected=f"{bad} = {fmt(t_ref[bad])}" if bad in t_ref else None,
+            got=f"{fmt(t_after.params[bad])}" if bad in t_after.params else None,
+            hint="eq. 4.4 after the gradient step: φ_t ← τ·φ + (1 − τ)·φ_t with the critic's "
+            "new parameters φ and the τ passed in.",
+        )
+    if not np.isclose(loss, loss_ref, rtol=1e-5, atol=1e-6):
+        c.fail(
+            wrong_loss(loss, loss_ref),
+            inputs=inputs,
+            expected=loss_ref,
+            got=value,
+            hint="return the loss L of eq. 4.3 that the gradient step was taken on, as a float.",
+        )

@@ -11,7 +11,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
-__all__ = ["CheckActor", "CheckCritic", "CheckMLP"]
+__all__ = ["CheckActor", "CheckCritic", "CheckMLP", "CheckQNet"]
 
 
 def _init(module: nn.Module, seed: int) -> None:
@@ -38,6 +38,34 @@ class CheckMLP(nn.Module):
 
     def forward(self, x: Tensor) -> Tensor:
         return self.body(x)
+
+
+class CheckQNet(CheckMLP):
+    """A critic Q(S, ·): obs (B, n_obs) → (B, n_actions), for the DQN learning-step check.
+
+    Its parameters may hold a gradient left over from an earlier learning step (as an agent's
+    do); unlike a plain module's, that ``.grad`` survives pickling, so the student's kernel
+    receives it too and a missing ``optimizer.zero_grad()`` shows.
+    """
+
+    def __init__(self, n_obs: int = 3, n_actions: int = 2, seed: int = 0) -> None:
+        super().__init__(n_obs, n_actions, seed)
+        self.n_obs = n_obs
+
+    def forward(self, obs: Tensor) -> Tensor:
+        _check_batch("q_network(obs)", obs, self.n_obs, "obs")
+        return self.body(obs)
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_stale_grads"] = [None if p.grad is None else p.grad.clone() for p in self.parameters()]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        stale = state.pop("_stale_grads", None)
+        super().__setstate__(state)
+        for p, g in zip(self.parameters(), stale or [], strict=False):
+            p.grad = g
 
 
 class CheckActor(nn.Module):

@@ -17,6 +17,7 @@ __all__ = [
     "ExceptionInfo",
     "TensorValue",
     "ModuleValue",
+    "OptimizerValue",
     "GeneratorValue",
     "TransferFunctionValue",
     "StateSpaceValue",
@@ -64,6 +65,25 @@ class ModuleValue:
     buffers: dict[str, np.ndarray]
     requires_grad: dict[str, bool]
     is_leaf: dict[str, bool]
+    grads: dict[str, np.ndarray | None] = field(default_factory=dict)
+    """Each parameter's ``.grad`` after the call (None: no gradient)."""
+
+
+@dataclass(frozen=True)
+class OptimizerValue:
+    """A torch optimizer as data: its class, each param group's hyper-parameters (``lr``,
+    ``betas``, ...) and the indices of its parameters, and per parameter index the state the
+    optimizer keeps (Adam: ``step``, ``exp_avg``, ``exp_avg_sq`` as arrays; empty before the
+    first step). Parameters are numbered in the order of the param groups."""
+
+    type: str
+    hyper: tuple[dict[str, Any], ...]
+    params: tuple[tuple[int, ...], ...]
+    state: tuple[dict[str, np.ndarray], ...]
+
+    def steps(self) -> list[int]:
+        """How many steps the optimizer took on each parameter (0 where it has no state)."""
+        return [int(s["step"]) if "step" in s else 0 for s in self.state]
 
 
 @dataclass(frozen=True)

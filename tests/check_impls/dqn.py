@@ -291,6 +291,99 @@ def su_adds(target, online, tau):
             p_t.add_(tau * p)
 
 
+# --------------------------------------------------------------------------- dqn_learn_step
+# Each uses the library's pieces for steps 5 and 7, so a failure can only be the assembly.
+
+from rlcourse.agents.dqn import dqn_loss as _loss  # noqa: E402
+from rlcourse.agents.dqn import dqn_targets as _targets  # noqa: E402
+from rlcourse.agents.networks import soft_update as _soft  # noqa: E402
+
+
+def ls_ok(q_network, target_network, optimizer, batch, gamma, tau):
+    with torch.no_grad():
+        y = _targets(batch.rewards, target_network(batch.next_obs), batch.terminated, gamma)
+    loss = _loss(q_network(batch.obs), batch.actions, y)
+    optimizer.zero_grad()
+    loss.backward()
+    optimizer.step()
+    _soft(target_network, q_network, tau)
+    return loss.item()
+
+
+def ls_ok_detach(q_network, target_network, optimizer, batch, gamma, tau):
+    y = _targets(
+        batch.rewards, target_network(batch.next_obs).detach(), batch.terminated, gamma
+    )
+    loss = F.mse_loss(q_network(batch.obs).gather(1, batch.actions[:, None]).squeeze(1), y)
+    q_network.zero_grad()
+    loss.backward()
+    optimizer.step()
+    _soft(target_network, q_network, tau)
+    return float(loss)
+
+
+def ls_ok_zero_first(q_network, target_network, optimizer, batch, gamma, tau):
+    optimizer.zero_grad(set_to_none=False)
+    q_values = q_network(batch.obs)
+    with torch.no_grad():
+        next_q = target_network(batch.next_obs)
+    loss = _loss(q_values, batch.actions, _targets(batch.rewards, next_q, batch.terminated, gamma))
+    loss.backward()
+    optimizer.step()
+    with torch.no_grad():
+        for p_t, p in zip(target_network.parameters(), q_network.parameters(), strict=True):
+            p_t.lerp_(p, tau)
+    return np.float32(loss.item())
+
+
+def _ls(mistake):
+    def step(q_network, target_network, optimizer, batch, gamma, tau):
+        if mistake == "soft_first":
+            _soft(target_network, q_network, tau)
+        source = q_network if mistake.startswith("online") else target_network
+        with torch.set_grad_enabled(mistake in ("grad_targets", "online_grad")):
+            y = _targets(batch.rewards, source(batch.next_obs), batch.terminated, gamma)
+        loss = _loss(q_network(batch.obs), batch.actions, y)
+        if mistake != "no_zero_grad":
+            optimizer.zero_grad()
+        loss.backward()
+        if mistake == "zero_grad_late":
+            optimizer.zero_grad()
+        if mistake not in ("no_step", "new_optimizer"):
+            optimizer.step()
+        if mistake == "two_steps":
+            optimizer.step()
+        if mistake == "new_optimizer":
+            torch.optim.Adam(q_network.parameters(), lr=0.02).step()
+        if mistake not in ("soft_first", "no_soft"):
+            _soft(*((q_network, target_network) if mistake == "swapped" else
+                    (target_network, q_network)), 1.0 if mistake == "hard" else tau)
+        if mistake == "tensor":
+            return loss
+        if mistake == "none":
+            return None
+        if mistake == "loss_after":
+            with torch.no_grad():
+                return _loss(q_network(batch.obs), batch.actions, y).item()
+        if mistake == "half_loss":
+            return 0.5 * loss.item()
+        return loss.item()
+
+    step.__name__ = f"ls_{mistake}"
+    return step
+
+
+def ls_wrong_gamma(q_network, target_network, optimizer, batch, gamma, tau):
+    with torch.no_grad():
+        y = _targets(batch.rewards, target_network(batch.next_obs), batch.terminated, tau)
+    loss = _loss(q_network(batch.obs), batch.actions, y)
+    optimizer.zero_grad()
+    loss.backward()
+    optimizer.step()
+    _soft(target_network, q_network, tau)
+    return loss.item()
+
+
 CORRECT = {
     "decay_epsilon": [de_ok, de_ok_numpy, de_ok_branch, de_ok_array],
     "dqn_targets": [
@@ -303,6 +396,7 @@ CORRECT = {
     ],
     "dqn_loss": [dl_ok, dl_ok_mse, dl_ok_onehot, dl_ok_loop],
     "soft_update": [su_ok, su_ok_data, su_ok_state_dict, su_ok_lerp, su_ok_foreach],
+    "dqn_learn_step": [ls_ok, ls_ok_detach, ls_ok_zero_first],
 }
 
 WRONG = {
@@ -348,5 +442,24 @@ WRONG = {
         (su_weights_only, "updated only some parameters"),
         (su_returns_copy, "(it returned an updated copy instead)"),
         (su_adds, "without the (1 − τ) factor"),
+    ],
+    "dqn_learn_step": [
+        (_ls("no_zero_grad"), "never calls optimizer.zero_grad()"),
+        (_ls("zero_grad_late"), "between loss.backward() and optimizer.step()"),
+        (_ls("no_step"), "never calls optimizer.step()"),
+        (_ls("two_steps"), "calls optimizer.step() twice"),
+        (_ls("soft_first"), "soft update before the gradient step"),
+        (_ls("no_soft"), "never updates the target critic"),
+        (_ls("swapped"), "arguments are swapped"),
+        (_ls("hard"), "ignoring τ"),
+        (_ls("online"), "instead of the target critic"),
+        (_ls("online_grad"), "and with autograd on"),
+        (_ls("grad_targets"), "a gradient reached the target critic"),
+        (_ls("new_optimizer"), "took 0 step(s)"),
+        (_ls("tensor"), "returns a tensor, not a float"),
+        (_ls("none"), "returns None"),
+        (_ls("loss_after"), "loss recomputed after the step"),
+        (_ls("half_loss"), "1/2 × the expected loss"),
+        (ls_wrong_gamma, "critic's parameters after the step are not the expected ones"),
     ],
 }
