@@ -18,7 +18,14 @@ CONTRACT = {
         "q_learning_update",
         "sarsa_update",
     ],
-    "02_dqn": ["decay_epsilon", "dqn_targets", "dqn_loss", "soft_update"],
+    "02_dqn": [
+        "decay_epsilon",
+        "dqn_targets",
+        "dqn_loss",
+        "soft_update",
+        "dqn_learn_step",
+        "predict_epsilon_floor",
+    ],
     "03_ddpg": ["discounted_returns", "ddpg_targets", "critic_loss", "actor_loss", "ou_noise_step"],
     "04_pendulum": ["pendulum_acceleration", "pendulum_reward", "torque_from_index"],
     "05_acc": [
@@ -44,8 +51,19 @@ def test_registry_follows_the_contract_order_and_numbers():
         assert info.check is getattr(checks, f"check_{name}")
 
 
+def _warm_torch_optimizers():
+    """A torch optimizer's first step in a process imports parts of torch (seconds, once):
+    not the time of a check (the sandbox does the same before its time limits)."""
+    import torch
+
+    p = torch.zeros(1, requires_grad=True)
+    p.grad = torch.ones(1)
+    torch.optim.Adam([p]).step()
+
+
 @pytest.mark.parametrize("name", list(checks.EXERCISES))
 def test_reference_passes_quickly(name):
+    _warm_torch_optimizers()
     start = time.process_time()  # CPU time: other processes on a busy machine do not count
     message, printed = run(name, checks.EXERCISES[name].reference)
     elapsed = time.process_time() - start
@@ -191,10 +209,12 @@ def test_summary_table(capsys):
         "dqn_targets": "fail",
         "dqn_loss": "not started",
         "soft_update": "not started",
+        "dqn_learn_step": "not started",
+        "predict_epsilon_floor": "not started",
     }
     out = capsys.readouterr().out
     assert "bootstraps from a terminal state" in out
-    assert "1 of 4 exercises pass (1/4 points)" in out
+    assert "1 of 6 exercises pass (1/6 points)" in out
     assert "python -m rlcourse validate 02_dqn.ipynb" in out  # how to check the saved file
 
 

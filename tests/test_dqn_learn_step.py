@@ -166,3 +166,25 @@ def test_a_learning_step_excludes_the_pieces_it_replaces():
             learn_step_fn=dqn_learn_step,
             loss_fn=lambda q, a, y: dqn_loss(q, a, y),
         )
+
+
+def test_an_optimizers_first_step_is_warmed_up_outside_the_time_limit():
+    """The first step of a torch optimizer in a process takes seconds (imports): the kernel
+    warms each optimizer kind up before the student's timed call (checked in a fresh process,
+    under a time limit well below that cost)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import pickle, torch\n"
+        "from rlcourse.checks.calling import run_calls\n"
+        "net = torch.nn.Linear(2, 1)\n"
+        "opt = torch.optim.Adam(net.parameters())\n"
+        "def step(n, o):\n"
+        "    o.zero_grad(); n(torch.ones(1, 2)).sum().backward(); o.step()\n"
+        "(rec,) = run_calls(step, [((net, opt), {}, {})], 0.5)\n"
+        "assert not rec['timed_out'] and rec['error'] is None, rec\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "ok", out.stderr

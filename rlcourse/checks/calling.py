@@ -571,6 +571,35 @@ def _skipped_record(reason: str) -> dict[str, Any]:
     }
 
 
+def _warm_optimizers(calls: Sequence[tuple[tuple, dict, dict]]) -> None:
+    """Step a throwaway copy of each kind of torch optimizer among the arguments once, before
+    any time limit runs: an optimizer's first step in a process imports parts of torch for
+    seconds, which is not the student's time."""
+    if "torch" not in sys.modules:
+        return
+    import torch
+
+    kinds = {
+        type(a)
+        for args, kwargs, _ in calls
+        for a in [*args, *kwargs.values()]
+        if isinstance(a, torch.optim.Optimizer)
+    }
+    for kind in kinds:
+        if kind in _WARM:
+            continue
+        try:
+            p = torch.zeros(1, requires_grad=True)
+            p.grad = torch.ones(1)
+            kind([p]).step()
+        except Exception:  # noqa: BLE001 - an optimizer that needs other arguments: no warm-up
+            pass
+        _WARM.add(kind)
+
+
+_WARM: set[type] = set()
+
+
 def run_calls(
     fn: Callable[..., Any], calls: Sequence[tuple[tuple, dict, dict]], timeout: float
 ) -> list[dict[str, Any]]:
@@ -586,6 +615,7 @@ def run_calls(
     :mod:`rlcourse.grading.plaindata`).
     """
     records: list[dict[str, Any]] = []
+    _warm_optimizers(calls)
     use_signal = _signal_usable()
     with (
         _alarm_handler() if use_signal else contextlib.nullcontext(),

@@ -3,6 +3,7 @@ and the learning step that puts them together (steps 5–7 of the algorithm)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -34,6 +35,8 @@ __all__ = [
     "check_dqn_loss",
     "check_soft_update",
     "check_dqn_learn_step",
+    "check_predict_epsilon_floor",
+    "epsilon_floor_steps",
 ]
 
 BROADCAST_HINT = (
@@ -932,6 +935,13 @@ def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
         )
     steps = opt_after.steps()
     has_grad = [q_after.grads.get(k) is not None for k in q_after.params]
+    if (
+        _params_diff(q_after.params, q_ref) is None
+        and _params_diff(t_after.params, t_ref) is None
+        and steps == steps_ref
+        and np.isclose(loss, loss_ref, rtol=1e-5, atol=1e-6)
+    ):
+        return  # as the reference: the mistakes below need not be looked for
     for mistake, symptom, hint in _LEARN_MISTAKES:
         q_w, t_w, steps_w, loss_w, has_grad_w = _learn_variant(case, **mistake)
         if (
@@ -980,3 +990,40 @@ def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
             got=value,
             hint="return the loss L of eq. 4.3 that the gradient step was taken on, as a float.",
         )
+
+
+# --------------------------------------------------------------------------- 2.6 a prediction
+
+FLOOR_SETTINGS = {"epsilon": 1.0, "decay_rate": 0.001, "epsilon_min": 0.02}
+"""The CartPole preset's ε schedule, which question 2.6 asks about."""
+
+
+def epsilon_floor_steps(epsilon: float, decay_rate: float, epsilon_min: float) -> int:
+    """The number of learning steps n after which eq. 4.5 has brought ε to its floor: the
+    smallest n with ε·(1 − r)^n ≤ ε_min (0 when ε starts at or below the floor)."""
+    if epsilon <= epsilon_min:
+        return 0
+    return math.ceil(math.log(epsilon_min / epsilon) / math.log(1.0 - decay_rate))
+
+
+def _predict_epsilon_floor() -> int:
+    return epsilon_floor_steps(**FLOOR_SETTINGS)
+
+
+@exercise("predict_epsilon_floor", "02_dqn", "2.6", "Prediction: when ε reaches its floor",
+          _predict_epsilon_floor)
+def check_predict_epsilon_floor(fn: Any) -> None:
+    """Check the predicted number of learning steps until ε reaches ε_min (CartPole preset)."""
+    from rlcourse.checks.questions import expect_number
+
+    c = Check("predict_epsilon_floor", fn)
+    expect_number(
+        c,
+        _predict_epsilon_floor(),
+        atol=1,
+        hint="eq. 4.5 MULTIPLIES ε by (1 − r) at every learning step, so after n steps "
+        "ε = ε₀·(1 − r)ⁿ (until the floor). Dividing (ε₀ − ε_min) by r would treat the decay "
+        "as a subtraction. Solve ε₀·(1 − r)ⁿ ≤ ε_min for the smallest whole n: take "
+        "logarithms (math.log) and round up.",
+        unit=" learning steps",
+    )
