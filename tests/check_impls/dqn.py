@@ -384,6 +384,44 @@ def ls_wrong_gamma(q_network, target_network, optimizer, batch, gamma, tau):
     return loss.item()
 
 
+# --------------------------------------------------------------------------- predict_epsilon_floor
+
+
+def pf_ok():
+    return math.ceil(math.log(0.02) / math.log(0.999))
+
+
+def pf_ok_loop():
+    eps, n = 1.0, 0
+    while eps > 0.02:
+        eps, n = max(eps * 0.999, 0.02), n + 1
+    return n
+
+
+def pf_ok_numpy():
+    return np.int64(np.ceil(np.log(0.02) / np.log1p(-0.001)))
+
+
+def pf_subtraction():
+    return (1.0 - 0.02) / 0.001  # treats eq. 4.5 as ε − r
+
+
+def pf_matlab():
+    return 919  # MATLAB's pendulum settings, not the preset's
+
+
+def pf_env_steps():
+    return pf_ok() + 1000  # counts the steps before learning starts too
+
+
+def pf_no_floor():
+    return math.log(0.02) / math.log(0.999) / 10
+
+
+def pf_text():
+    return "about four thousand"
+
+
 CORRECT = {
     "decay_epsilon": [de_ok, de_ok_numpy, de_ok_branch, de_ok_array],
     "dqn_targets": [
@@ -397,6 +435,7 @@ CORRECT = {
     "dqn_loss": [dl_ok, dl_ok_mse, dl_ok_onehot, dl_ok_loop],
     "soft_update": [su_ok, su_ok_data, su_ok_state_dict, su_ok_lerp, su_ok_foreach],
     "dqn_learn_step": [ls_ok, ls_ok_detach, ls_ok_zero_first],
+    "predict_epsilon_floor": [pf_ok, pf_ok_loop, pf_ok_numpy],
 }
 
 WRONG = {
@@ -461,5 +500,12 @@ WRONG = {
         (_ls("loss_after"), "loss recomputed after the step"),
         (_ls("half_loss"), "1/2 × the expected loss"),
         (ls_wrong_gamma, "critic's parameters after the step are not the expected ones"),
+    ],
+    "predict_epsilon_floor": [
+        (pf_subtraction, "is not the value the experiment gives"),
+        (pf_matlab, "is not the value the experiment gives"),
+        (pf_env_steps, "is not the value the experiment gives"),
+        (pf_no_floor, "is not the value the experiment gives"),
+        (pf_text, "expected a number"),
     ],
 }
