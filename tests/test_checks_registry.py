@@ -21,7 +21,14 @@ CONTRACT = {
         "predict_greedy_frequency",
         "predict_cliff_paths",
     ],
-    "02_dqn": ["decay_epsilon", "dqn_targets", "dqn_loss", "soft_update"],
+    "02_dqn": [
+        "decay_epsilon",
+        "dqn_targets",
+        "dqn_loss",
+        "soft_update",
+        "dqn_learn_step",
+        "predict_epsilon_floor",
+    ],
     "03_ddpg": [
         "discounted_returns",
         "ddpg_targets",
@@ -64,11 +71,17 @@ def test_registry_follows_the_contract_order_and_numbers():
         assert info.check is getattr(checks, f"check_{name}")
 
 
+def _warm_torch_optimizers():
+    """A torch optimizer's first step in a process imports parts of torch (seconds, once):
+    not the time of a check (the sandbox does the same before its time limits)."""
+    p = torch.zeros(1, requires_grad=True)
+    p.grad = torch.ones(1)
+    torch.optim.Adam([p]).step()
+
+
 @pytest.mark.parametrize("name", list(checks.EXERCISES))
 def test_reference_passes_quickly(name):
-    # the first torch optimiser of a process imports torch._dynamo (seconds, once per process;
-    # a notebook has made its agents' optimisers by then): not the check's own time
-    torch.optim.SGD([torch.zeros(1, requires_grad=True)], lr=0.1)
+    _warm_torch_optimizers()
     start = time.process_time()  # CPU time: other processes on a busy machine do not count
     message, printed = run(name, checks.EXERCISES[name].reference)
     elapsed = time.process_time() - start
@@ -214,10 +227,12 @@ def test_summary_table(capsys):
         "dqn_targets": "fail",
         "dqn_loss": "not started",
         "soft_update": "not started",
+        "dqn_learn_step": "not started",
+        "predict_epsilon_floor": "not started",
     }
     out = capsys.readouterr().out
     assert "bootstraps from a terminal state" in out
-    assert "1 of 4 exercises pass (1/4 points)" in out
+    assert "1 of 6 exercises pass (1/6 points)" in out
     assert "python -m rlcourse validate 02_dqn.ipynb" in out  # how to check the saved file
 
 

@@ -125,3 +125,25 @@ def _optimizer_record(state):
 def test_malformed_optimizer_records_are_invalid(record):
     results = sandbox.call_many(ForgedRemote(lambda n: [{"value": record}] * n), [((), {})])
     assert results[0].error is not None and results[0].error.type == "InvalidResult"
+
+
+def test_an_optimizers_first_step_is_warmed_up_outside_the_time_limit():
+    """The first step of a torch optimizer in a process takes seconds (imports): the kernel
+    warms each optimizer kind up before the student's timed call (checked in a fresh process,
+    under a time limit well below that cost)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import pickle, torch\n"
+        "from rlcourse.checks.calling import run_calls\n"
+        "net = torch.nn.Linear(2, 1)\n"
+        "opt = torch.optim.Adam(net.parameters())\n"
+        "def step(n, o):\n"
+        "    o.zero_grad(); n(torch.ones(1, 2)).sum().backward(); o.step()\n"
+        "(rec,) = run_calls(step, [((net, opt), {}, {})], 0.5)\n"
+        "assert not rec['timed_out'] and rec['error'] is None, rec\n"
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "ok", out.stderr

@@ -444,7 +444,7 @@ def check_predict_acc_mode(fn: Any) -> None:
     expect_choice(c, _MODE_CHOICES, _mode_answer(), why_not)
 
 
-# --------------------------------------------------------------------------- 5.7 tailgating (question)
+# ------------------------------------------------------------------- 5.7 tailgating (question)
 
 TAILGATING = {"d_rel": 5.0, "v_lead": 25.0, "v_set": 30.0, "samples": 600}
 """Question 5.7: the ego car drives at v_lead, d_rel behind it, with u = 0, for 600 samples."""

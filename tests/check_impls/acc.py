@@ -308,7 +308,9 @@ def mode_ok_computed():
 
     d_safe = safe_distance(30.0)
     e = reference_velocity(50.0, d_safe, 28.0, 30.0) - 30.0
-    return {("spacing", -2.0): "b", ("speed", 0.0): "a"}[("spacing" if 50.0 < d_safe else "speed", e)]
+    return {("spacing", -2.0): "b", ("speed", 0.0): "a"}[
+        ("spacing" if 50.0 < d_safe else "speed", e)
+    ]
 
 
 def mode_far_enough():
