@@ -93,7 +93,9 @@ def main() -> None:
             "episodes": args.episodes,
             "learning_starts": PRESET.learning_starts,
             "warmup_gains": list(PRESET.warmup_gains),
-            "keep_best": f"best greedy evaluation on the validation starts, every {EVAL_EVERY} episodes",
+            "keep_best": (
+                f"best greedy evaluation on the validation starts, every {EVAL_EVERY} episodes"
+            ),
             "evaluation": "mean greedy return over rlcourse.tasks.ACC_LEAD_STARTS after training",
         },  # fmt: skip
         out=args.out,

@@ -1,7 +1,8 @@
 """DQN on CartPole-v1 over three seeds, 150 episodes: notebook 02's settings and the same without a
 target network (τ = 1: the target critic is a copy of the critic after every step, so the
 targets move with it). Shipped as the experiment ``cartpole-target-network`` that notebook 02
-draws. About 10 CPU-minutes (some 95 000 environment steps), single-threaded (one seed per process: ``--seeds 0`` ... and
+draws. About 10 CPU-minutes (some 95 000 environment steps), single-threaded (one seed per
+process: ``--seeds 0`` ... and
 ``--merge`` the three files):
 
     OMP_NUM_THREADS=1 python -m benchmarks.experiment_dqn_cartpole [--episodes N] [--out PATH]

@@ -96,8 +96,11 @@ def main() -> None:
     print(f"{len(exp.variants) * len(exp.seeds)} runs in {time.process_time() - start:.0f} CPU s")
     for label in exp.variants:
         episodes = [h.episodes for h in exp.histories[label]]
-        print(f"{label:24s} episodes {episodes}, greedy returns "
-              f"{[round(x, 1) for x in exp.final(label)]}, median {exp.median(label):.1f}")  # fmt: skip
+        returns = [round(x, 1) for x in exp.final(label)]
+        print(
+            f"{label:24s} episodes {episodes}, greedy returns {returns}, "
+            f"median {exp.median(label):.1f}"
+        )
 
 
 if __name__ == "__main__":
