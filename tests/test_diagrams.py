@@ -54,13 +54,15 @@ def test_markdown_attachment_holds_the_file_and_survives_the_course_build():
     assert f"(attachment:{name}.svg)" in diagrams.markdown(name)
 
     nb = nbformat.read(SOLUTIONS / "03_ddpg.ipynb", as_version=4)
-    cell = nbformat.v4.new_markdown_cell(diagrams.markdown(name))
+    before = sum(1 for c in nb.cells if c.cell_type == "markdown" and "attachments" in c)
+    cell = nbformat.v4.new_markdown_cell("A test diagram:\n\n" + diagrams.markdown(name))
     cell["attachments"] = attachments
     nb.cells.insert(1, cell)
     course = build_notebook(nb, "03_ddpg")
     kept = [c for c in course.cells if c.cell_type == "markdown" and "attachments" in c]
-    assert len(kept) == 1 and kept[0].source == diagrams.markdown(name)
-    assert kept[0]["attachments"] == attachments
+    assert len(kept) == before + 1  # the notebook's own diagrams, and this one
+    assert course.cells[1].source == cell.source
+    assert course.cells[1]["attachments"] == attachments
 
 
 def test_show_returns_a_displayable_svg():

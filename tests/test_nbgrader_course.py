@@ -151,6 +151,7 @@ def _rlcourse_points(row: dict[str, str], points: dict[str, float]) -> dict[str,
     return {name: points[name] if status[name] == "pass" else 0.0 for name in points}
 
 
+@pytest.mark.slow  # about 3 CPU-minutes; .ci/run runs it as its own step
 def test_an_nbgrader_course_made_from_solutions(tmp_path: Path) -> None:
     """One test, so that pytest-xdist never runs the course twice on two workers."""
     if NBGRADER is None:

@@ -80,5 +80,5 @@ def expect_number(
         c.fail(problem or "the answer is not a number", hint=hint)
     tolerance = atol + rtol * abs(expected)
     if not abs(x - expected) <= tolerance:
-        c.fail(f"{fmt(x)}{unit} is not the expected value", hint=hint)
+        c.fail(f"{fmt(x)}{unit} is not the value this question asks for", hint=hint)
     c.passed(f"{fmt(x)}{unit}")

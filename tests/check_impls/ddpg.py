@@ -547,10 +547,10 @@ PREDICT_OU_OK = [
     _answer(torch.tensor(6.5), "ou_time_tensor"),
 ]
 PREDICT_OU_WRONG = [
-    (_answer(0.15, "ou_time_theta"), "is not the value the experiment gives"),
-    (_answer(133, "ou_time_steps"), "is not the value the experiment gives"),
-    (_answer(1.0, "ou_time_preset"), "is not the value the experiment gives"),
-    (_answer(20.0, "ou_time_episode"), "is not the value the experiment gives"),
+    (_answer(0.15, "ou_time_theta"), "is not the value"),
+    (_answer(133, "ou_time_steps"), "is not the value"),
+    (_answer(1.0, "ou_time_preset"), "is not the value"),
+    (_answer(20.0, "ou_time_episode"), "is not the value"),
     (_answer(None, "ou_time_none"), "returned None"),
     (_answer("6.67", "ou_time_str"), "expected a number"),
 ]

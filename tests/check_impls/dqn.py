@@ -506,10 +506,10 @@ WRONG = {
         (ls_wrong_gamma, "critic's parameters after the step are not the expected ones"),
     ],
     "predict_epsilon_floor": [
-        (pf_subtraction, "is not the value the experiment gives"),
-        (pf_matlab, "is not the value the experiment gives"),
-        (pf_env_steps, "is not the value the experiment gives"),
-        (pf_no_floor, "is not the value the experiment gives"),
+        (pf_subtraction, "is not the value"),
+        (pf_matlab, "is not the value"),
+        (pf_env_steps, "is not the value"),
+        (pf_no_floor, "is not the value"),
         (pf_text, "expected a number"),
     ],
 }
