@@ -24,7 +24,14 @@ import torch
 
 from rlcourse.agents.ddpg import ddpg_learn_step
 from rlcourse.checks.dqn import BROADCAST_HINT, _t
-from rlcourse.checks.feedback import Check, Hint, as_number, describe_type, fmt
+from rlcourse.checks.feedback import (
+    Check,
+    Hint,
+    as_number,
+    describe_type,
+    first_different_param,
+    fmt,
+)
 from rlcourse.checks.nets import CheckActor, CheckCritic
 from rlcourse.checks.registry import exercise
 from rlcourse.checks.values import ModuleValue, OptimizerValue
@@ -399,16 +406,7 @@ MISTAKES: tuple[tuple[_Way, str, str], ...] = (
 
 
 def _first_difference(got: dict, want: dict) -> str:
-    return next(
-        (
-            k
-            for k in want
-            if k not in got
-            or got[k].shape != want[k].shape
-            or not np.allclose(got[k], want[k], rtol=RTOL, atol=ATOL)
-        ),
-        next(iter(want)),
-    )
+    return first_different_param(got, want, RTOL, ATOL) or next(iter(want))
 
 
 def _losses(c: Check, value: Any, inputs: dict, want: tuple[float, float]) -> tuple:

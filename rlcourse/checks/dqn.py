@@ -18,6 +18,7 @@ from rlcourse.checks.feedback import (
     Hint,
     Variant,
     expect_values,
+    first_different_param,
     fmt,
     match_variant,
     same,
@@ -863,16 +864,6 @@ _LEARN_MISTAKES: list[tuple[dict[str, Any], str, str | Hint]] = [
 ]
 
 
-def _params_diff(got: dict, want: dict) -> str | None:
-    """The first parameter of ``got`` that differs from ``want`` (None: all close)."""
-    if got.keys() != want.keys():
-        return "the parameter names"
-    for k in want:
-        if got[k].shape != want[k].shape or not np.allclose(got[k], want[k], 1e-5, 1e-6):
-            return k
-    return None
-
-
 @exercise("dqn_learn_step", "02_dqn", "2.5", "DQN learning step", dqn_learn_step)
 def check_dqn_learn_step(fn: Any) -> None:
     """Check ``dqn_learn_step(q_network, target_network, optimizer, batch, gamma, tau) ->
@@ -939,8 +930,8 @@ def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
     steps = list(opt_after.steps().values())  # in the order of q_network.parameters()
     has_grad = [grads.get(f"0.{k}") is not None for k in q_after.params]
     if (
-        _params_diff(q_after.params, q_ref) is None
-        and _params_diff(t_after.params, t_ref) is None
+        first_different_param(q_after.params, q_ref) is None
+        and first_different_param(t_after.params, t_ref) is None
         and steps == steps_ref
         and np.isclose(loss, loss_ref, rtol=1e-5, atol=1e-6)
     ):
@@ -948,8 +939,8 @@ def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
     for mistake, symptom, hint in _LEARN_MISTAKES:
         q_w, t_w, steps_w, loss_w, has_grad_w = _learn_variant(case, **mistake)
         if (
-            _params_diff(q_after.params, q_w) is None
-            and _params_diff(t_after.params, t_w) is None
+            first_different_param(q_after.params, q_w) is None
+            and first_different_param(t_after.params, t_w) is None
             and steps == steps_w
             and has_grad == has_grad_w
             and np.isclose(loss, loss_w, rtol=1e-5, atol=1e-6)
@@ -966,25 +957,23 @@ def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
             got=f"step counts {steps}",
             hint="step 6: use the optimizer you are given, and call optimizer.step() once.",
         )
-    bad = _params_diff(q_after.params, q_ref)
-    if bad is not None:
-        c.fail(
-            f"the critic's parameters after the step are not the expected ones ({bad})",
-            inputs=inputs,
-            expected=f"{bad} = {fmt(q_ref[bad])}" if bad in q_ref else None,
-            got=f"{fmt(q_after.params[bad])}" if bad in q_after.params else None,
-            hint=_STEPS_HINT,
-        )
-    bad = _params_diff(t_after.params, t_ref)
-    if bad is not None:
-        c.fail(
-            f"the target critic's parameters after the step are not the expected ones ({bad})",
-            inputs=inputs,
-            expected=f"{bad} = {fmt(t_ref[bad])}" if bad in t_ref else None,
-            got=f"{fmt(t_after.params[bad])}" if bad in t_after.params else None,
-            hint="eq. 4.4 after the gradient step: φ_t ← τ·φ + (1 − τ)·φ_t with the critic's "
-            "new parameters φ and the τ passed in.",
-        )
+    target_hint = (
+        "eq. 4.4 after the gradient step: φ_t ← τ·φ + (1 − τ)·φ_t with the critic's "
+        "new parameters φ and the τ passed in."
+    )
+    for what, got, want, hint in (
+        ("critic", q_after.params, q_ref, _STEPS_HINT),
+        ("target critic", t_after.params, t_ref, target_hint),
+    ):
+        bad = first_different_param(got, want)
+        if bad is not None:
+            c.fail(
+                f"the {what}'s parameters after the step are not the expected ones ({bad})",
+                inputs=inputs,
+                expected=f"{bad} = {fmt(want[bad])}" if bad in want else None,
+                got=f"{fmt(got[bad])}" if bad in got else None,
+                hint=hint,
+            )
     if not np.isclose(loss, loss_ref, rtol=1e-5, atol=1e-6):
         c.fail(
             wrong_loss(loss, loss_ref),

@@ -48,6 +48,7 @@ __all__ = [
     "same",
     "as_number",
     "match_variant",
+    "first_different_param",
     "headline",
     "split_message",
     "WIDTH",
@@ -367,6 +368,21 @@ def _close(a: Any, b: Any, rtol: float = RTOL, atol: float = ATOL) -> bool:
     except (TypeError, ValueError):
         return False
     return x.shape == y.shape and bool(np.allclose(x, y, rtol=rtol, atol=atol, equal_nan=False))
+
+
+def first_different_param(
+    got: Mapping[str, Any], want: Mapping[str, Any], rtol: float = RTOL, atol: float = ATOL
+) -> str | None:
+    """The first parameter name of ``want`` that ``got`` lacks or holds a different array for
+    (shape, or values beyond rtol/atol); None when every parameter is close."""
+    for k in want:
+        if (
+            k not in got
+            or got[k].shape != want[k].shape
+            or not np.allclose(got[k], want[k], rtol=rtol, atol=atol)
+        ):
+            return k
+    return None
 
 
 def match_variant(
