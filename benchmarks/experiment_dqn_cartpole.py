@@ -1,9 +1,9 @@
-"""DQN on CartPole-v1 over three seeds, 150 episodes: notebook 02's settings and the same without a
+"""DQN on CartPole-v1 over three seeds, 150 episodes: notebook 02's settings; the same without a
 target network (τ = 1: the target critic is a copy of the critic after every step, so the
-targets move with it). Shipped as the experiment ``cartpole-target-network`` that notebook 02
-draws. About 10 CPU-minutes (some 95 000 environment steps), single-threaded (one seed per
-process: ``--seeds 0`` ... and
-``--merge`` the three files):
+targets move with it); with MATLAB's default τ = 0.001; and with a smaller critic (24 × 48
+hidden units, MATLAB's pendulum critic, instead of 64 × 64). Shipped as the experiment
+``cartpole-target-network`` that notebook 02 draws. About 20 CPU-minutes, single-threaded
+(one seed per process: ``--seeds 0`` ... and ``--merge`` the three files):
 
     OMP_NUM_THREADS=1 python -m benchmarks.experiment_dqn_cartpole [--episodes N] [--out PATH]
 """
@@ -27,6 +27,10 @@ default GradientThreshold is Inf; the student's learning step does not clip)."""
 VARIANTS: dict[str, DQNConfig] = {
     "target network, τ = 0.005 (notebook 02)": NOTEBOOK,
     "no target network (τ = 1)": dataclasses.replace(NOTEBOOK, tau=1.0),
+    "target network, τ = 0.001 (MATLAB's default)": dataclasses.replace(NOTEBOOK, tau=1e-3),
+    "smaller critic, 24 × 48 (MATLAB's pendulum critic)": dataclasses.replace(
+        NOTEBOOK, hidden_sizes=(24, 48)
+    ),
 }
 
 
@@ -86,7 +90,7 @@ def main() -> None:
         chosen,
         lambda config, seed: train_one(config, seed, args.episodes),
         seeds=args.seeds,
-        description="DQN on CartPole-v1 with and without a target network, three seeds",
+        description="DQN on CartPole-v1: the target network, τ and the critic's size, 3 seeds",
         command="python -m benchmarks.experiment_dqn_cartpole",
         settings={
             "task": "CartPole-v1",

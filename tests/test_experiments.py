@@ -75,3 +75,15 @@ def test_plot_draws_one_median_per_variant(tmp_path):
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels[0].startswith("low (evaluation, median of 3: 10)")
     assert labels[1].startswith("high") and labels[2] == "best known 200"
+
+
+def test_compare_puts_each_difference_of_medians_against_the_spread(tmp_path):
+    exp = _run(tmp_path)  # low: 0, 10, 20; high: 100, 110, 120; episodes 3, 4, 5
+    text = experiments.compare(exp, rule=lambda h: {"episodes": 2} if h.episodes > 3 else None)
+    assert "low\n    greedy return [0.0, 10.0, 20.0], median 10.0\n" in text
+    assert "median minus 'low': +100.0 (beyond the seeds' spread 20.0)" in text
+    assert "MATLAB's rule met at episode ['—', 2, 2]" in text
+    text = experiments.compare(exp, baseline="high")
+    assert "median minus 'high': -100.0 (beyond" in text and "MATLAB's rule" not in text
+    close = experiments.Experiment("c", "", "", [0, 1], exp.histories, {"low": [0, 30], "high": [10, 20]})
+    assert "+0.0 (within the seeds' spread 30.0)" in experiments.compare(close)

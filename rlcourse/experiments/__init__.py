@@ -32,7 +32,7 @@ from rlcourse import histories
 from rlcourse.progress import progress_bar
 from rlcourse.training import TrainingHistory
 
-__all__ = ["FORMAT", "Experiment", "folder", "names", "load", "save", "run"]
+__all__ = ["FORMAT", "Experiment", "compare", "folder", "names", "load", "save", "run"]
 
 FORMAT = "rlcourse-experiment"
 """Tag stored in every experiment file, so that another JSON file is refused clearly."""
@@ -155,3 +155,6 @@ def run(
     exp = Experiment(name, description, command, seeds, found, evals, dict(settings or {}))
     save(exp, out)
     return exp
+
+
+from rlcourse.experiments.compare import compare  # noqa: E402 - uses Experiment's API only
