@@ -1,22 +1,18 @@
-"""Two shipped experiments of notebook 03, DDPG on the pendulum swing-up over three seeds.
+"""Notebook 03's shipped experiment: DDPG on the pendulum swing-up, over three seeds.
 
-- ``ddpg-broadcast-bug``: the critic loss of eq. 4.7 written right, and with the planted
-  ``[B, 1] − [B]`` bug (the critic's (B, 1) output minus the (B,) targets broadcasts to a
-  (B, B) matrix, so every Q(S_i, A_i) is regressed onto every target y_j);
-- ``ddpg-tau``: the smoothing factor τ of the soft target updates (eq. 4.9-4.10) at MATLAB's
-  1e-3, the course's 5e-3 and 5e-2.
+``ddpg-broadcast-bug``: the critic loss of eq. 4.7 written right, and with the planted
+``[B, 1] − [B]`` bug (the critic's (B, 1) output minus the (B,) targets broadcasts to a
+(B, B) matrix, so every Q(S_i, A_i) is regressed onto every target y_j).
 
 Every run trains the course's preset ``DDPG_PRESETS["pendulum"]`` for a fixed number of
 episodes (no early stop, so the curves compare episode by episode), single-threaded, then
-evaluates the greedy actor on three swing-ups from hanging::
+evaluates the greedy actor on three swing-ups from hanging; about 2 CPU-seconds per episode
+on an idle machine, some 4 CPU-minutes for the six runs::
 
-    python -m benchmarks.experiment_ddpg_pendulum --only broadcast   # 6 runs
-    python -m benchmarks.experiment_ddpg_pendulum --only tau         # 9 runs
+    OMP_NUM_THREADS=1 python -m benchmarks.experiment_ddpg_pendulum --episodes 20 --seeds 0 1 2
 
-The shipped files were made with ``--episodes 8 --seeds 0 1`` on a heavily loaded machine
-(about 14 minutes of wall time per 12-episode run there); on an idle one a run costs about 2
-CPU-seconds per episode (the benchmarks' 36 CPU-s for 18 episodes). The script prints each
-run's CPU time, and the file keeps the total.
+The τ sweep that notebook 03 draws is part of ``experiment_departures pendulum-ddpg``. The
+script prints each run's CPU time, and the file keeps the total.
 """
 
 from __future__ import annotations
@@ -34,7 +30,7 @@ from rlcourse.agents.ddpg import DDPG_PRESETS, DDPGAgent, critic_loss
 from rlcourse.config import use_single_thread
 from rlcourse.training import TrainingOptions, evaluate, train
 
-EPISODES = 8
+EPISODES = 20
 SEEDS = (0, 1, 2)
 COMMAND = "python -m benchmarks.experiment_ddpg_pendulum"
 
@@ -78,15 +74,6 @@ EXPERIMENTS = {
         variants={
             "critic loss right": {"agent": {"critic_loss_fn": critic_loss}},
             "critic loss (B, 1) − (B,)": {"agent": {"critic_loss_fn": broadcast_critic_loss}},
-        },
-    ),
-    "tau": dict(
-        name="ddpg-tau",
-        description="DDPG pendulum swing-up: the soft-update factor τ of eq. 4.9-4.10",
-        variants={
-            "τ = 0.001 (MATLAB)": {"config": {"tau": 1e-3}},
-            "τ = 0.005 (course)": {"config": {"tau": 5e-3}},
-            "τ = 0.05": {"config": {"tau": 5e-2}},
         },
     ),
 }

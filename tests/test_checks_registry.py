@@ -214,7 +214,7 @@ def test_solution_or_reference_rejects_unknown_names():
 
 def test_summary_table(capsys):
     def not_started(*args, **kwargs):
-        raise NotImplementedError("Exercise 2.3")
+        raise NotImplementedError("Exercise 2.5")
 
     namespace = {
         "decay_epsilon": dqn.de_ok,

@@ -85,5 +85,7 @@ def test_compare_puts_each_difference_of_medians_against_the_spread(tmp_path):
     assert "MATLAB's rule met at episode ['—', 2, 2]" in text
     text = experiments.compare(exp, baseline="high")
     assert "median minus 'high': -100.0 (beyond" in text and "MATLAB's rule" not in text
-    close = experiments.Experiment("c", "", "", [0, 1], exp.histories, {"low": [0, 30], "high": [10, 20]})
+    close = experiments.Experiment(
+        "c", "", "", [0, 1], exp.histories, {"low": [0, 30], "high": [10, 20]}
+    )
     assert "+0.0 (within the seeds' spread 30.0)" in experiments.compare(close)

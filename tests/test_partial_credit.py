@@ -40,13 +40,13 @@ def test_declarations_are_checked() -> None:
 
 def test_points_for_a_named_mistake_only() -> None:
     table = {"bootstraps from a terminal state": 1.0, "terminal": 0.5}
-    first = "Exercise 2.2 dqn_targets: Bootstraps from a terminal state\n  input ..."
+    first = "Exercise 2.3 dqn_targets: Bootstraps from a terminal state\n  input ..."
     assert partial_points(table, "fail", first) == (1.0, "bootstraps from a terminal state")
-    assert partial_points(table, "fail", "Exercise 2.2 dqn_targets: wrong value") == (0.0, "")
+    assert partial_points(table, "fail", "Exercise 2.3 dqn_targets: wrong value") == (0.0, "")
     assert partial_points(table, "error", first) == (0.0, "")  # only a fail the check measured
     assert partial_points({}, "fail", first) == (0.0, "")
     # the mistake must be on the first line, not in an echoed input further down
-    assert partial_points(table, "fail", "Exercise 2.2: wrong value\nhint terminal") == (0.0, "")
+    assert partial_points(table, "fail", "Exercise 2.3: wrong value\nhint terminal") == (0.0, "")
     graded = ExerciseGrade("dqn_targets", "2.2", 3.0, "fail", earned=1.0)
     assert graded.points == 1.0
     assert ExerciseGrade("dqn_targets", "2.2", 3.0, "pass").points == 3.0

@@ -282,7 +282,7 @@ def _acc_reward_variants(e: float, u: float) -> list[Variant]:
     ]
 
 
-@exercise("acc_reward", "05_acc", "5.4", "ACC reward", acc_reward)
+@exercise("acc_reward", "05_acc", "5.5", "ACC reward", acc_reward)
 def check_acc_reward(fn: Any) -> None:
     """Check ``acc_reward(e, u_prev) -> float`` (bonus for e² ≤ 0.25, boundary included)."""
     c = Check("acc_reward", fn)
@@ -332,7 +332,7 @@ def _as_bool(c: Check, value: Any, inputs: dict, expected: bool) -> bool:
     )
 
 
-@exercise("acc_is_done", "05_acc", "5.5", "ACC termination", acc_is_done)
+@exercise("acc_is_done", "05_acc", "5.6", "ACC termination", acc_is_done)
 def check_acc_is_done(fn: Any) -> None:
     """Check ``acc_is_done(v_ego, d_rel) -> bool``: True when v_ego < 0 or d_rel < 0."""
     c = Check("acc_is_done", fn)
@@ -400,7 +400,7 @@ def check_acc_is_done(fn: Any) -> None:
 # --------------------------------------------------------------------------- 5.6 mode (question)
 
 MODE_QUESTION = {"v_ego": 30.0, "d_rel": 50.0, "v_lead": 28.0, "v_set": 30.0}
-"""The situation of question 5.6: speeds in m/s, the distance to the lead car in m."""
+"""The situation of question 5.5: speeds in m/s, the distance to the lead car in m."""
 
 _MODE_OPTIONS = {  # key → (mode, velocity error e in m/s)
     "a": ("speed", 0.0),
@@ -424,11 +424,11 @@ def _mode_answer() -> str:
 
 
 def predict_acc_mode() -> str:
-    """Reference answer of question 5.6."""
+    """Reference answer of question 5.5."""
     return _mode_answer()
 
 
-@exercise("predict_acc_mode", "05_acc", "5.6", "Predict the mode", predict_acc_mode)
+@exercise("predict_acc_mode", "05_acc", "5.4", "Predict the mode", predict_acc_mode)
 def check_predict_acc_mode(fn: Any) -> None:
     """Check ``predict_acc_mode() -> str``: one of "a" to "d"."""
     c = Check("predict_acc_mode", fn)

@@ -742,13 +742,13 @@ def _check_td(c: Check, reference: Any, sarsa: bool) -> None:
     c.passed()
 
 
-@exercise("q_learning_update", "01_concepts", "1.5", "Q-learning update", q_learning_update)
+@exercise("q_learning_update", "01_concepts", "1.6", "Q-learning update", q_learning_update)
 def check_q_learning_update(fn: Any) -> None:
     """Check ``q_learning_update(Q, s, a, r, s_next, terminated, alpha, gamma) -> None``."""
     _check_td(Check("q_learning_update", fn), q_learning_update, sarsa=False)
 
 
-@exercise("sarsa_update", "01_concepts", "1.6", "SARSA update", sarsa_update)
+@exercise("sarsa_update", "01_concepts", "1.7", "SARSA update", sarsa_update)
 def check_sarsa_update(fn: Any) -> None:
     """Check ``sarsa_update(Q, s, a, r, s_next, a_next, terminated, alpha, gamma) -> None``."""
     _check_td(Check("sarsa_update", fn), sarsa_update, sarsa=True)
@@ -757,7 +757,7 @@ def check_sarsa_update(fn: Any) -> None:
 # --------------------------------------------------------------------------- 1.7, 1.8 predictions
 
 GREEDY_FREQUENCY_SETTING = {"n_actions": 4, "epsilon": 0.2}
-"""The setting of prediction 1.7: four actions, one of them greedy, ε = 0.2."""
+"""The setting of prediction 1.6: four actions, one of them greedy, ε = 0.2."""
 
 
 def greedy_frequency() -> float:
@@ -769,7 +769,7 @@ def greedy_frequency() -> float:
 @exercise(
     "predict_greedy_frequency",
     "01_concepts",
-    "1.7",
+    "1.5",
     "Predict how often ε-greedy picks the greedy action",
     greedy_frequency,
 )

@@ -220,7 +220,7 @@ def _targets_inputs(case: dict, dt: torch.dtype) -> dict:
     }
 
 
-@exercise("dqn_targets", "02_dqn", "2.2", "DQN targets", dqn_targets)
+@exercise("dqn_targets", "02_dqn", "2.3", "DQN targets", dqn_targets)
 def check_dqn_targets(fn: Any) -> None:
     """Check ``dqn_targets(rewards, next_q_target, terminated, gamma) -> Tensor[B]``."""
     c = Check("dqn_targets", fn)
@@ -346,7 +346,7 @@ def _mse_variants(qa: np.ndarray, y: np.ndarray, eq: str) -> list[Variant]:
     ]
 
 
-@exercise("dqn_loss", "02_dqn", "2.3", "DQN loss", dqn_loss)
+@exercise("dqn_loss", "02_dqn", "2.4", "DQN loss", dqn_loss)
 def check_dqn_loss(fn: Any) -> None:
     """Check ``dqn_loss(q_values, actions, targets) -> Tensor[]``, its value and gradient."""
     c = Check("dqn_loss", fn)
@@ -552,7 +552,7 @@ def _params_close(got: dict, want: dict) -> bool:
     )
 
 
-@exercise("soft_update", "02_dqn", "2.4", "Soft target update", soft_update)
+@exercise("soft_update", "02_dqn", "2.5", "Soft target update", soft_update)
 def check_soft_update(fn: Any) -> None:
     """Check ``soft_update(target, online, tau) -> None``: φ_t ← τφ + (1 − τ)φ_t in place."""
     c = Check("soft_update", fn)
@@ -864,7 +864,7 @@ _LEARN_MISTAKES: list[tuple[dict[str, Any], str, str | Hint]] = [
 ]
 
 
-@exercise("dqn_learn_step", "02_dqn", "2.5", "DQN learning step", dqn_learn_step)
+@exercise("dqn_learn_step", "02_dqn", "2.6", "DQN learning step", dqn_learn_step)
 def check_dqn_learn_step(fn: Any) -> None:
     """Check ``dqn_learn_step(q_network, target_network, optimizer, batch, gamma, tau) ->
     float``: steps 5–7 (eq. 4.2, 4.3, one optimizer step, eq. 4.4) on one mini-batch."""
@@ -987,7 +987,7 @@ def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
 # --------------------------------------------------------------------------- 2.6 a prediction
 
 FLOOR_SETTINGS = {"epsilon": 1.0, "decay_rate": 0.001, "epsilon_min": 0.02}
-"""The CartPole preset's ε schedule, which question 2.6 asks about."""
+"""The CartPole preset's ε schedule, which question 2.3 asks about."""
 
 
 def epsilon_floor_steps(epsilon: float, decay_rate: float, epsilon_min: float) -> int:
@@ -1005,7 +1005,7 @@ def _predict_epsilon_floor() -> int:
 @exercise(
     "predict_epsilon_floor",
     "02_dqn",
-    "2.6",
+    "2.2",
     "Prediction: when ε reaches its floor",
     _predict_epsilon_floor,
 )
