@@ -25,9 +25,19 @@ from rlcourse.envs.acc_model import (
     safe_distance,
 )
 
-__all__ = ["AdaptiveCruiseControlEnv", "car_state_space", "discrete_car", "CAR_STATES"]
+__all__ = [
+    "AdaptiveCruiseControlEnv",
+    "car_state_space",
+    "discrete_car",
+    "CAR_STATES",
+    "OBSERVATIONS",
+]
 
 CAR_STATES = ("position", "velocity", "v_command")
+
+OBSERVATIONS: dict[str, int] = {"matlab": 3, "radar": 5}
+"""The env's ``observation=`` choices and their sizes: MATLAB's [e, ∫e, v_ego], and the same
+with the radar's [d_rel − d_safe, v_lead − v_ego] appended."""
 
 
 def car_state_space(car: CarParams = MATLAB_CAR) -> control.StateSpace:
@@ -96,16 +106,28 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
 
-    ``Box(-inf, inf, (3,), float32)``, in the order of the MATLAB example's text (the
-    Simulink model's Mux feeds ``[∫e, e, v_ego]``):
+    Chosen with ``observation=``. ``"matlab"`` (the default) is ``Box(-inf, inf, (3,),
+    float32)``, in the order of the MATLAB example's text (the Simulink model's Mux feeds
+    ``[∫e, e, v_ego]``); ``"radar"`` is ``Box(-inf, inf, (5,), float32)``, the same three
+    entries followed by the two an ACC radar measures:
 
-    | Num | Observation                            | Min  | Max |
-    |-----|----------------------------------------|------|-----|
-    | 0   | velocity error e = v_ref − v_ego (m/s) | -inf | inf |
-    | 1   | its integral ∫e (m)                    | -inf | inf |
-    | 2   | ego velocity v_ego (m/s)               | -inf | inf |
+    | Num | Observation                                   | Min  | Max | In    |
+    |-----|-----------------------------------------------|------|-----|-------|
+    | 0   | velocity error e = v_ref − v_ego (m/s)        | -inf | inf | both  |
+    | 1   | its integral ∫e (m)                           | -inf | inf | both  |
+    | 2   | ego velocity v_ego (m/s)                      | -inf | inf | both  |
+    | 3   | gap over the safe distance d_rel − d_safe (m) | -inf | inf | radar |
+    | 4   | closing speed v_lead − v_ego (m/s)            | -inf | inf | radar |
 
     ∫e is a forward-Euler discrete integrator (initial value 0): ∫e_{k+1} = ∫e_k + Ts·e_k.
+    d_rel − d_safe < 0 exactly when the reference is in spacing control; v_lead − v_ego < 0
+    when the ego car closes in on the lead.
+
+    Why "radar": in speed control e = v_set − v_ego does not depend on the gap, so MATLAB's
+    observation cannot tell a lead car 38 m ahead (x0_lead = 48 m) from one 90 m ahead
+    (x0_lead = 100 m) until the mode switches; a policy cannot plan when to stop accelerating.
+    The radar entries say how far the gap is above the safe distance (m) and how fast the gap
+    changes (m/s): d(d_rel)/dt = v_lead − v_ego.
 
     ## Rewards
 
@@ -141,10 +163,12 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``lead_amplitude`` (m/s², 0.6), ``lead_frequency`` (rad/s, 0.2).
     - ``min_accel``, ``max_accel`` (m/s², −3 and 2): the action bounds.
     - ``reward_fn``: replace ``acc_reward(e, u_prev)`` with your own function.
+    - ``observation`` (``"matlab"``): ``"matlab"`` or ``"radar"``, see Observation Space.
 
     ## Version History
 
-    - v0: first version, after MATLAB's ``rlACCMdl``.
+    - v0: first version, after MATLAB's ``rlACCMdl``; ``observation="radar"`` added later
+      (the default observation is unchanged).
     """
 
     metadata = {"render_modes": []}
@@ -164,6 +188,7 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
         min_accel: float = -3.0,
         max_accel: float = 2.0,
         reward_fn: Callable[[float, float], float] = acc_reward,
+        observation: str = "matlab",
         render_mode: str | None = None,
     ) -> None:
         if not ts > 0:
@@ -176,12 +201,18 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"min_accel={min_accel} must be below max_accel={max_accel}")
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported: use None")
+        if observation not in OBSERVATIONS:
+            raise ValueError(
+                f"unknown observation {observation!r}: use one of "
+                + ", ".join(repr(name) for name in OBSERVATIONS)
+            )
         self.ts, self.car = float(ts), car
         self.v_set, self.t_gap, self.d_default = float(v_set), float(t_gap), float(d_default)
         self.x0_ego, self.v0_ego, self.v0_lead = float(x0_ego), float(v0_ego), float(v0_lead)
         self.lead_amplitude, self.lead_frequency = float(lead_amplitude), float(lead_frequency)
         self.min_accel, self.max_accel = float(min_accel), float(max_accel)
         self.reward_fn = reward_fn
+        self.observation = observation
         self.render_mode = render_mode
 
         self.model = discrete_car(self.ts, self.car)
@@ -190,7 +221,8 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
         self._bd = tuple(float(v) for v in np.asarray(self.model.B)[:, 0])
 
         self.action_space = spaces.Box(self.min_accel, self.max_accel, (1,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (3,), dtype=np.float32)
+        n_obs = OBSERVATIONS[observation]
+        self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), dtype=np.float32)
         self.ego = (self.x0_ego, self.v0_ego, self.v0_ego)
         self.lead = (50.0, self.v0_lead, self.v0_lead)
         self.time, self.steps, self.e, self.e_integral = 0.0, 0, 0.0, 0.0
@@ -216,7 +248,7 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
         self.lead = (x0_lead, self.v0_lead, self.v0_lead)
         self.time, self.steps, self.e_integral = 0.0, 0, 0.0
         info = self._measure()
-        return self._obs(), info
+        return self._obs(info), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a_ego = scalar_action(action, self.min_accel, self.max_accel)
@@ -231,7 +263,7 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
         # r_t = −(0.1·e_t² + u_{t−1}²) + M_t on the new error and the acceleration just applied
         reward = float(self.reward_fn(self.e, a_ego))
         terminated = bool(acc_is_done(info["v_ego"], info["d_rel"]))
-        return self._obs(), reward, terminated, False, info
+        return self._obs(info), reward, terminated, False, info
 
     # -- helpers --------------------------------------------------------------------------
 
@@ -271,5 +303,12 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
             "time": self.time,
         }
 
-    def _obs(self) -> np.ndarray:
-        return np.array([self.e, self.e_integral, self.ego[1]], dtype=np.float32)
+    def _obs(self, info: dict[str, Any]) -> np.ndarray:
+        """The observation at the state ``info`` (from ``_measure``) describes."""
+        matlab = [self.e, self.e_integral, info["v_ego"]]  # m/s, m, m/s
+        if self.observation == "matlab":
+            return np.array(matlab, dtype=np.float32)
+        # d_safe = safe_distance(v_ego) = t_gap·v_ego + D_default, from _measure
+        gap = info["d_rel"] - info["d_safe"]  # m, d_rel − d_safe: < 0 in spacing control
+        closing = info["v_lead"] - info["v_ego"]  # m/s, v_lead − v_ego: < 0 when closing in
+        return np.array([*matlab, gap, closing], dtype=np.float32)
