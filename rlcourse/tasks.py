@@ -74,12 +74,14 @@ class Task:
     """The best known return (``rlcourse.references``), drawn on training plots."""
     description: str = ""
     """One line for ``--help``."""
+    env_kwargs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
+    """Arguments of ``gym.make(env_id, ...)``, e.g. ``{"observation": "radar"}``."""
 
     def make_env(self, **kwargs: Any) -> gym.Env:
-        """A fresh environment of this task."""
+        """A fresh environment of this task (``kwargs`` override ``env_kwargs``)."""
         import rlcourse.envs  # noqa: F401  (registers the course's environments)
 
-        return gym.make(self.env_id, **kwargs)
+        return gym.make(self.env_id, **{**self.env_kwargs, **kwargs})
 
     def preset_names(self) -> list[str]:
         """Names accepted by ``make_agent(preset=...)``."""
@@ -325,6 +327,22 @@ TASKS: dict[str, Task] = {
             stop_value=260.0,
             optimum=ACC_BEST_KNOWN_MEAN,
             description="DDPG adaptive cruise control (MATLAB stop: one episode ≥ 260)",
+        ),
+        Task(
+            name="acc-ddpg-radar",
+            env_id="rlcourse/AdaptiveCruiseControl-v0",
+            env_kwargs={"observation": "radar"},
+            agent_class=DDPGAgent,
+            presets=DDPG_PRESETS,
+            default_preset="acc-radar",
+            options_full=_ACC_MATLAB,
+            matlab_rule=("EpisodeReward", 260.0),
+            options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
+            preset_options=(("acc-radar", _ACC_TUNED),),
+            evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
+            stop_value=260.0,
+            optimum=ACC_BEST_KNOWN_MEAN,
+            description="acc-ddpg observing also the radar's d_rel − d_safe and v_lead − v_ego",
         ),
     ]
 }

@@ -11,6 +11,7 @@ step (``ddpg_learn_step``'s signature) replaces the agent's own with ``learn_ste
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -231,6 +232,19 @@ DDPG_PRESETS: dict[str, DDPGConfig] = {
         **_MATLAB,
     ),
 }
+# ACC with observation="radar", [e, ∫e, v_ego, d_rel − d_safe, v_lead − v_ego]: "acc" with
+# the two radar entries appended to its scalings and its warm-up gains.
+_ACC = DDPG_PRESETS["acc"]
+DDPG_PRESETS["acc-radar"] = dataclasses.replace(
+    _ACC,
+    # the warm-up P controller stays a = 0.45·e (+ noise): gain 0 on the radar entries
+    warmup_gains=(*_ACC.warmup_gains, 0.0, 0.0),
+    # offset 0 on both: the mode switch (d_rel = d_safe) and equal speeds stay at input 0
+    obs_offset=(*_ACC.obs_offset, 0.0, 0.0),
+    # d_rel − d_safe (m): −7 … +52 at the starts (x0_lead 41 … 100), tens after: ·1/50 ≈ ±1;
+    # v_lead − v_ego (m/s): +5 at the start, a few after (v_lead stays 25 … 31): ·1/5 ≈ ±1
+    obs_scale=(*_ACC.obs_scale, 1 / 50, 1 / 5),
+)
 
 
 def make_actor(

@@ -35,6 +35,17 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    env = task.make_env()
+    observations = env.observation_space
+    env.close()
+    if agent.observation_space != observations:  # e.g. an acc-ddpg-radar agent on acc-ddpg
+        print(
+            f"error: {args.file} observes {agent.observation_space}, but task {name!r} gives "
+            f"{observations}; evaluate it on the task it was trained on "
+            f"({agent.checkpoint_info.get('task')!r})",
+            file=sys.stderr,
+        )
+        return 2
     result = task.evaluate(agent, seed=args.seed, episodes=args.episodes)
     options = result.get("reset_options") or [None] * len(result["returns"])
     for i, (value, opts) in enumerate(zip(result["returns"], options, strict=True)):
