@@ -11,8 +11,16 @@ its shipped agent (``Task.evaluate``)::
     OMP_NUM_THREADS=1 python -m benchmarks.experiment_departures acc-ddpg
 
 writes ``rlcourse/experiments/<task>-departures.json`` (``--out`` elsewhere; ``--seeds``,
-``--max-episodes`` and ``--variants`` for a smoke run). The double-DQN and warm-up departures
-have experiments of their own (``experiment_pendulum_dqn``, ``experiment_acc_warmup``).
+``--max-episodes`` and ``--variants`` for a smoke run). On two cores, run two halves of the
+variants at once and join them::
+
+    ... pendulum-ddpg --variants "as shipped" "τ = 0.001 (MATLAB)" --out /tmp/a.json &
+    ... pendulum-ddpg --variants "MATLAB's noise" "MATLAB's networks and learning settings" \
+        --out /tmp/b.json
+    python -m benchmarks.experiment_departures pendulum-ddpg --merge /tmp/a.json /tmp/b.json
+
+The double-DQN and warm-up departures have experiments of their own
+(``experiment_pendulum_dqn``, ``experiment_acc_warmup``).
 """
 
 from __future__ import annotations
@@ -26,6 +34,16 @@ from rlcourse import experiments, tasks
 from rlcourse.config import use_single_thread
 
 SHIPPED = "as shipped"
+DDPG_LEARNING = (
+    "actor_hidden",
+    "critic_hidden",
+    "actor_learning_rate",
+    "critic_learning_rate",
+    "weight_decay",
+    "buffer_size",
+    "batch_size",
+)
+"""The DDPG settings that buy speed on a CPU: network sizes, step sizes, regularisation, buffer."""
 
 
 class Study(NamedTuple):
@@ -72,21 +90,14 @@ STUDIES: dict[str, Study] = {
             "τ = 0.001 (MATLAB)": ("tau",),
             "MATLAB's noise": ("noise_std", "ou_theta", "noise_std_decay", "noise_std_min"),
             "MATLAB's networks and learning settings": (
-                "actor_hidden",
-                "critic_hidden",
-                "actor_learning_rate",
-                "critic_learning_rate",
-                "weight_decay",
+                *DDPG_LEARNING,
                 "max_grad_norm",
-                "buffer_size",
-                "batch_size",
                 "learning_starts",
                 "gradient_steps",
                 "obs_scale",
             ),
         },
-        extra={"τ = 0.05": {"tau": 0.05}},
-        max_episodes=30,
+        max_episodes=25,
     ),
     # The warm-up (learning_starts, warmup_gains) is experiment_acc_warmup's.
     "acc-ddpg": Study(
@@ -95,14 +106,8 @@ STUDIES: dict[str, Study] = {
         groups={
             "MATLAB's noise (σ = 0.6)": ("noise_std", "noise_std_decay", "noise_std_min"),
             "MATLAB's networks and learning settings": (
-                "actor_hidden",
-                "critic_hidden",
-                "actor_learning_rate",
-                "critic_learning_rate",
-                "weight_decay",
+                *DDPG_LEARNING,
                 "tau",
-                "buffer_size",
-                "batch_size",
                 "obs_offset",
                 "obs_scale",
             ),
@@ -127,6 +132,29 @@ def variants(task: tasks.Task, study: Study) -> dict[str, dict[str, Any]]:
     return changed
 
 
+def merge(paths: list[str]) -> experiments.Experiment:
+    """One experiment from runs of disjoint variants with the same settings and seeds."""
+    parts = [experiments.load(p) for p in paths]
+    first = parts[0]
+    fixed = {k: v for k, v in first.settings.items() if k not in ("changed", "cpu_seconds")}
+    for part in parts[1:]:
+        same = {k: v for k, v in part.settings.items() if k not in ("changed", "cpu_seconds")}
+        if part.name != first.name or part.seeds != first.seeds or same != fixed:
+            raise SystemExit(f"{part.name}: other task, seeds or settings than {paths[0]}")
+        if set(part.variants) & set(first.variants):
+            raise SystemExit(f"{part.name}: variants {part.variants} overlap {first.variants}")
+        first.histories.update(part.histories)
+        first.evaluations.update(part.evaluations)
+        first.settings["changed"].update(part.settings["changed"])
+        first.settings["cpu_seconds"] += part.settings["cpu_seconds"]
+    task = first.settings["task"]
+    order = list(variants(tasks.get(task), STUDIES[task]))
+    first.histories = {k: first.histories[k] for k in order if k in first.histories}
+    first.evaluations = {k: first.evaluations[k] for k in first.histories}
+    first.settings["changed"] = {k: first.settings["changed"][k] for k in first.histories}
+    return first
+
+
 def _jsonable(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
@@ -138,7 +166,11 @@ def main() -> None:
     parser.add_argument("--max-episodes", type=int, default=None)
     parser.add_argument("--variants", nargs="+", default=None, help="a subset of the labels")
     parser.add_argument("--out", default=None, help="file to write (default: the shipped one)")
+    parser.add_argument("--merge", nargs="+", default=None, help="join files of disjoint variants")
     args = parser.parse_args()
+    if args.merge:
+        print(f"wrote {experiments.save(merge(args.merge), args.out)}")
+        return
     use_single_thread()
     task, study = tasks.get(args.task), STUDIES[args.task]
     max_episodes = args.max_episodes or study.max_episodes

@@ -222,6 +222,22 @@ _ACC_TUNED = _opts(
     keep_best=True,
 )
 
+_ACC_DDPG = Task(
+    name="acc-ddpg",
+    env_id="rlcourse/AdaptiveCruiseControl-v0",
+    agent_class=DDPGAgent,
+    presets=DDPG_PRESETS,
+    default_preset="acc",
+    options_full=_ACC_MATLAB,
+    matlab_rule=("EpisodeReward", 260.0),
+    options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
+    preset_options=(("acc", _ACC_TUNED),),
+    evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
+    stop_value=260.0,
+    optimum=ACC_BEST_KNOWN_MEAN,
+    description="DDPG adaptive cruise control (MATLAB stop: one episode ≥ 260)",
+)
+
 TASKS: dict[str, Task] = {
     task.name: task
     for task in [
@@ -313,35 +329,13 @@ TASKS: dict[str, Task] = {
             optimum=PENDULUM_BEST_KNOWN,
             description="DDPG swing-up, torque in [-2, 2] (MATLAB stop: average of 5 ≥ -740)",
         ),
-        Task(
-            name="acc-ddpg",
-            env_id="rlcourse/AdaptiveCruiseControl-v0",
-            agent_class=DDPGAgent,
-            presets=DDPG_PRESETS,
-            default_preset="acc",
-            options_full=_ACC_MATLAB,
-            matlab_rule=("EpisodeReward", 260.0),
-            options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
-            preset_options=(("acc", _ACC_TUNED),),
-            evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
-            stop_value=260.0,
-            optimum=ACC_BEST_KNOWN_MEAN,
-            description="DDPG adaptive cruise control (MATLAB stop: one episode ≥ 260)",
-        ),
-        Task(
+        _ACC_DDPG,
+        dataclasses.replace(
+            _ACC_DDPG,
             name="acc-ddpg-radar",
-            env_id="rlcourse/AdaptiveCruiseControl-v0",
             env_kwargs={"observation": "radar"},
-            agent_class=DDPGAgent,
-            presets=DDPG_PRESETS,
             default_preset="acc-radar",
-            options_full=_ACC_MATLAB,
-            matlab_rule=("EpisodeReward", 260.0),
-            options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
             preset_options=(("acc-radar", _ACC_TUNED),),
-            evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
-            stop_value=260.0,
-            optimum=ACC_BEST_KNOWN_MEAN,
             description="acc-ddpg observing also the radar's d_rel − d_safe and v_lead − v_ego",
         ),
     ]

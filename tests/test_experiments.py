@@ -77,15 +77,40 @@ def test_plot_draws_one_median_per_variant(tmp_path):
     assert labels[1].startswith("high") and labels[2] == "best known 200"
 
 
-def test_compare_puts_each_difference_of_medians_against_the_spread(tmp_path):
+def test_compare_says_whether_the_seeds_ranges_overlap(tmp_path):
     exp = _run(tmp_path)  # low: 0, 10, 20; high: 100, 110, 120; episodes 3, 4, 5
     text = experiments.compare(exp, rule=lambda h: {"episodes": 2} if h.episodes > 3 else None)
     assert "low\n    greedy return [0.0, 10.0, 20.0], median 10.0\n" in text
-    assert "median minus 'low': +100.0 (beyond the seeds' spread 20.0)" in text
+    assert "median minus 'low': +100.0 (every seed above every seed of 'low')" in text
     assert "MATLAB's rule met at episode ['—', 2, 2]" in text
     text = experiments.compare(exp, baseline="high")
-    assert "median minus 'high': -100.0 (beyond" in text and "MATLAB's rule" not in text
-    close = experiments.Experiment(
-        "c", "", "", [0, 1], exp.histories, {"low": [0, 30], "high": [10, 20]}
-    )
-    assert "+0.0 (within the seeds' spread 30.0)" in experiments.compare(close)
+    assert "median minus 'high': -100.0 (every seed below every seed of 'high')" in text
+    assert "MATLAB's rule" not in text
+    exp.evaluations = {"low": [0.0, 30.0, 5.0], "high": [10.0, 20.0, 25.0]}
+    assert "+15.0 (the seeds' ranges overlap)" in experiments.compare(exp)
+
+
+def test_departure_halves_merge_in_the_studys_order_and_refuse_a_mismatch(tmp_path):
+    from benchmarks import experiment_departures as departures
+
+    def half(labels, cpu, **settings):
+        exp = experiments.Experiment(
+            "pendulum-ddpg-departures", "", "", [0, 1], {}, {}, {"task": "pendulum-ddpg"}
+        )
+        for label in labels:
+            exp.histories[label] = [_fake_train(0.0, s)[0] for s in (0, 1)]
+            exp.evaluations[label] = [1.0, 2.0]
+        exp.settings.update(changed={k: {} for k in labels}, cpu_seconds=cpu, **settings)
+        return experiments.save(exp, tmp_path / f"{labels[0][:5]}.json")
+
+    b = half(["MATLAB's noise", "τ = 0.001 (MATLAB)"], 2.0)
+    a = half(["as shipped"], 1.0)
+    merged = departures.merge([str(b), str(a)])
+    assert merged.variants == ["as shipped", "τ = 0.001 (MATLAB)", "MATLAB's noise"]
+    assert list(merged.settings["changed"]) == merged.variants
+    assert merged.settings["cpu_seconds"] == 3.0
+    other = half(["MATLAB's networks and learning settings"], 1.0, max_episodes=9)
+    with pytest.raises(SystemExit, match="other task, seeds or settings"):
+        departures.merge([str(a), str(other)])
+    with pytest.raises(SystemExit, match="overlap"):
+        departures.merge([str(a), str(a)])

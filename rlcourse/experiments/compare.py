@@ -1,7 +1,8 @@
 """Read a shipped experiment as a table: each variant against the one it departs from.
 
-Three seeds say little on their own, so every difference of medians is printed next to the
-spread over the seeds of one variant, and called *within* or *beyond* it::
+Three seeds say little on their own, so every difference of medians is printed with whether
+the two variants' ranges over the seeds overlap (a difference of medians between overlapping
+ranges is not one that these seeds show)::
 
     print(compare(exp, rule=task.first_meets_matlab_rule))
 """
@@ -18,12 +19,16 @@ from rlcourse.training import TrainingHistory
 __all__ = ["compare"]
 
 
-def _gap(a: list[float], b: list[float]) -> str:
-    """Median of ``b`` minus median of ``a``, against the larger spread (max − min) of the two."""
+def _gap(a: list[float], b: list[float], baseline: str) -> str:
+    """Median of ``b`` minus median of ``a``, and whether the seeds' ranges overlap."""
     gap = float(np.median(b) - np.median(a))
-    spread = max(float(np.ptp(a)), float(np.ptp(b)))
-    where = "within" if abs(gap) <= spread else "beyond"
-    return f"{gap:+.1f} ({where} the seeds' spread {spread:.1f})"
+    if max(b) < min(a):
+        where = f"every seed below every seed of {baseline!r}"
+    elif min(b) > max(a):
+        where = f"every seed above every seed of {baseline!r}"
+    else:
+        where = "the seeds' ranges overlap"
+    return f"{gap:+.1f} ({where})"
 
 
 def compare(
@@ -36,7 +41,7 @@ def compare(
     trained and (with ``rule``, e.g. ``Task.first_meets_matlab_rule``) the episode at which
     the rule was first met ("—": not met).
     Every variant but ``baseline`` (default: the first) also gets its difference of medians
-    from the baseline, within or beyond the spread over seeds."""
+    from the baseline, and whether their ranges over the seeds overlap."""
     baseline = baseline or exp.variants[0]
     base = exp.final(baseline)
     lines = []
@@ -48,7 +53,7 @@ def compare(
             f"    greedy return {[round(x, 1) for x in returns]}, median {np.median(returns):.1f}"
         )
         if label != baseline:
-            lines.append(f"    median minus {baseline!r}: {_gap(base, returns)}")
+            lines.append(f"    median minus {baseline!r}: {_gap(base, returns, baseline)}")
         trained = f"    episodes trained {[h.episodes for h in runs]}"
         if rule is not None:
             met = [(rule(h) or {}).get("episodes") for h in runs]

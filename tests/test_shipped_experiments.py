@@ -1,0 +1,87 @@
+"""What the notebooks say about their shipped experiments is what the shipped files show.
+
+Each test quotes the sentence it checks. The experiments are made by the scripts in
+``benchmarks/`` (their commands are in each file); rerunning one on another CPU can change its
+numbers, and then these tests say which sentence has to be rewritten.
+"""
+
+import numpy as np
+import pytest
+
+from benchmarks import experiment_departures as departures
+from rlcourse import experiments, tasks
+
+
+def _load(name):
+    if name not in experiments.names():
+        pytest.skip(f"the experiment {name} is not shipped")
+    return experiments.load(name)
+
+
+def _rule_episodes(exp, label, task):
+    rule = tasks.get(task).first_meets_matlab_rule
+    return [(rule(h) or {}).get("episodes") for h in exp.histories[label]]
+
+
+def _overlap(a, b):
+    return max(a) >= min(b) and max(b) >= min(a)
+
+
+def test_departures_files_were_made_by_the_script_with_its_variants():
+    for task, study in departures.STUDIES.items():
+        exp = _load(f"{task}-departures")
+        assert exp.seeds == [0, 1, 2] and exp.settings["max_episodes"] == study.max_episodes
+        expected = departures.variants(tasks.get(task), study)
+        assert exp.variants == list(expected)
+        for label, changed in expected.items():
+            stored = exp.settings["changed"][label]
+            assert stored == {k: list(v) if isinstance(v, tuple) else v for k, v in changed.items()}
+            assert all(h.episodes <= study.max_episodes for h in exp.histories[label])
+
+
+def test_04_the_epsilon_floor_and_matlabs_dqn_settings():
+    exp = _load("pendulum-dqn-departures")
+    shipped, floor, matlab = exp.variants
+    # "With MATLAB's floor the runs meet MATLAB's rule a little earlier"
+    early = _rule_episodes(exp, floor, "pendulum-dqn")
+    assert None not in early
+    assert np.median(early) < np.median(_rule_episodes(exp, shipped, "pendulum-dqn"))
+    # "the greedy returns of the two floors overlap over the seeds"
+    assert _overlap(exp.final(shipped), exp.final(floor))
+    # "with them no seed meets the stop rule within 40 episodes, and every seed ends below
+    # every seed of the preset"
+    assert all(h.episodes == 40 for h in exp.histories[matlab])
+    assert _rule_episodes(exp, matlab, "pendulum-dqn") == [None] * 3
+    assert max(exp.final(matlab)) < min(exp.final(shipped))
+
+
+def test_05_the_acc_rerun_is_the_shipped_command_and_ended_elsewhere():
+    from rlcourse import pretrained
+
+    exp = _load("acc-ddpg-rerun")
+    manifest = pretrained.manifest("acc-ddpg")
+    (history,) = exp.histories[exp.variants[0]]
+    # "the same preset, seed and budget of 150 episodes"
+    assert exp.settings["preset"] == manifest["preset"] and exp.seeds == [manifest["seed"]]
+    assert history.episodes == manifest["episodes"] == 150
+    assert exp.command.startswith("python -m rlcourse train acc-ddpg --seed 0 ")
+    # "its command rerun on another processor does not give the same agent" (if it did, the
+    # history belongs with the shipped agent: tests/test_histories.py's WITH_HISTORY)
+    assert exp.final(exp.variants[0])[0] != manifest["evaluation"]["return"]
+
+
+def test_02_the_target_network_tau_and_the_critics_size():
+    exp = _load("cartpole-target-network")
+    notebook, no_target, matlab_tau, small = exp.variants
+
+    def best(label):
+        return [max(h.average_rewards) for h in exp.histories[label]]
+
+    # 2.q1's model answer: "the run without a target network does no worse (on one seed it
+    # even reaches the stop value)"
+    assert np.median(exp.final(no_target)) >= np.median(exp.final(notebook))
+    assert any(h.average_rewards[-1] >= 475 for h in exp.histories[no_target])
+    # "every seed's best 5-episode average stays below every seed's with τ = 0.005"
+    assert max(best(matlab_tau)) < min(best(notebook))
+    # "its seeds' greedy returns overlap those of the 64 × 64 critic"
+    assert _overlap(exp.final(small), exp.final(notebook))
