@@ -97,6 +97,7 @@ STUDIES: dict[str, Study] = {
                 "obs_scale",
             ),
         },
+        extra={"τ = 0.05": {"tau": 0.05}},  # a faster target than the preset's, for 03's sweep
         max_episodes=25,
     ),
     # The warm-up (learning_starts, warmup_gains) is experiment_acc_warmup's.

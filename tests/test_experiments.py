@@ -80,11 +80,14 @@ def test_plot_draws_one_median_per_variant(tmp_path):
 def test_compare_says_whether_the_seeds_ranges_overlap(tmp_path):
     exp = _run(tmp_path)  # low: 0, 10, 20; high: 100, 110, 120; episodes 3, 4, 5
     text = experiments.compare(exp, rule=lambda h: {"episodes": 2} if h.episodes > 3 else None)
-    assert "low\n    greedy return [0.0, 10.0, 20.0], median 10.0\n" in text
-    assert "median minus 'low': +100.0 (every seed above every seed of 'low')" in text
+    assert "low (the baseline)\n    greedy return [0.0, 10.0, 20.0], median 10.0\n" in text
+    assert (
+        "median minus the baseline's: +100.0 (every seed above every seed of the baseline)" in text
+    )
     assert "MATLAB's rule met at episode ['—', 2, 2]" in text
     text = experiments.compare(exp, baseline="high")
-    assert "median minus 'high': -100.0 (every seed below every seed of 'high')" in text
+    assert "high (the baseline)" in text and "low (the baseline)" not in text
+    assert "median minus the baseline's: -100.0 (every seed below every seed of" in text
     assert "MATLAB's rule" not in text
     exp.evaluations = {"low": [0.0, 30.0, 5.0], "high": [10.0, 20.0, 25.0]}
     assert "+15.0 (the seeds' ranges overlap)" in experiments.compare(exp)

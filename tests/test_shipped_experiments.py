@@ -85,3 +85,41 @@ def test_02_the_target_network_tau_and_the_critics_size():
     assert max(best(matlab_tau)) < min(best(notebook))
     # "its seeds' greedy returns overlap those of the 64 × 64 critic"
     assert _overlap(exp.final(small), exp.final(notebook))
+
+
+def test_03_the_broadcast_bug_fails_to_learn_as_question_38_says():
+    from rlcourse.checks import ddpg_questions
+
+    exp = _load("ddpg-broadcast-bug")
+    right, bug = exp.variants
+    assert exp.seeds == [0, 1, 2] and exp.settings["episodes"] == 20
+    hanging = -400 * np.pi**2  # the return of hanging still for the whole episode
+    # "fails": the returns "stay near those of doing nothing" (within 10 % of hanging still),
+    # while the right loss learns the swing-up
+    assert all(abs(r - hanging) < 0.1 * abs(hanging) for r in exp.final(bug))
+    assert max(exp.final(right)) > 0.5 * hanging and min(exp.final(right)) > max(exp.final(bug))
+    assert ddpg_questions.predict_broadcast_bug() == "fails"  # the answer the check expects
+
+
+def test_05_acc_noise_and_matlabs_learning_settings():
+    import gymnasium as gym
+
+    import rlcourse.envs  # noqa: F401 - registers the ACC env
+    from rlcourse.tasks import ACC_LEAD_STARTS
+    from rlcourse.training import evaluate
+
+    exp = _load("acc-ddpg-departures")
+    shipped, noise, matlab = exp.variants
+
+    class FullThrottle:
+        def act(self, obs, explore=False):
+            return np.array([2.0], dtype=np.float32)
+
+    env = gym.make("rlcourse/AdaptiveCruiseControl-v0")
+    starts = [{"x0_lead": x} for x in ACC_LEAD_STARTS]
+    full = np.mean(evaluate(FullThrottle(), env, episodes=len(starts), reset_options=starts))
+    # "the two noises' ranges over the seeds overlap"
+    assert _overlap(exp.final(shipped), exp.final(noise))
+    # "every seed's agent ends at the return of full throttle"
+    assert all(abs(r - full) < 1.0 for r in exp.final(matlab))
+    assert min(exp.final(shipped)) > full + 500

@@ -19,13 +19,13 @@ from rlcourse.training import TrainingHistory
 __all__ = ["compare"]
 
 
-def _gap(a: list[float], b: list[float], baseline: str) -> str:
+def _gap(a: list[float], b: list[float]) -> str:
     """Median of ``b`` minus median of ``a``, and whether the seeds' ranges overlap."""
     gap = float(np.median(b) - np.median(a))
     if max(b) < min(a):
-        where = f"every seed below every seed of {baseline!r}"
+        where = "every seed below every seed of the baseline"
     elif min(b) > max(a):
-        where = f"every seed above every seed of {baseline!r}"
+        where = "every seed above every seed of the baseline"
     else:
         where = "the seeds' ranges overlap"
     return f"{gap:+.1f} ({where})"
@@ -48,12 +48,12 @@ def compare(
     for label in exp.variants:
         returns = exp.final(label)
         runs = exp.histories[label]
-        lines.append(label)
+        lines.append(f"{label} (the baseline)" if label == baseline else label)
         lines.append(
             f"    greedy return {[round(x, 1) for x in returns]}, median {np.median(returns):.1f}"
         )
         if label != baseline:
-            lines.append(f"    median minus {baseline!r}: {_gap(base, returns, baseline)}")
+            lines.append(f"    median minus the baseline's: {_gap(base, returns)}")
         trained = f"    episodes trained {[h.episodes for h in runs]}"
         if rule is not None:
             met = [(rule(h) or {}).get("episodes") for h in runs]
