@@ -89,6 +89,7 @@ def test_compare_says_whether_the_seeds_ranges_overlap(tmp_path):
     assert "high (the baseline)" in text and "low (the baseline)" not in text
     assert "median minus the baseline's: -100.0 (every seed below every seed of" in text
     assert "MATLAB's rule" not in text
+    assert experiments.compare(exp, variants=["high"]).startswith("high\n")
     exp.evaluations = {"low": [0.0, 30.0, 5.0], "high": [10.0, 20.0, 25.0]}
     assert "+15.0 (the seeds' ranges overlap)" in experiments.compare(exp)
 

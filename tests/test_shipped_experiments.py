@@ -123,3 +123,33 @@ def test_05_acc_noise_and_matlabs_learning_settings():
     # "every seed's agent ends at the return of full throttle"
     assert all(abs(r - full) < 1.0 for r in exp.final(matlab))
     assert min(exp.final(shipped)) > full + 500
+
+
+def test_04_matlabs_tau_noise_and_ddpg_settings():
+    exp = _load("pendulum-ddpg-departures")
+    shipped = exp.final("as shipped")
+    for label in (
+        "τ = 0.001 (MATLAB)",
+        "MATLAB's noise",
+        "MATLAB's networks and learning settings",
+    ):
+        # "no seed meets MATLAB's rule within 25 episodes" (for each of the three groups)
+        assert _rule_episodes(exp, label, "pendulum-ddpg") == [None] * 3, label
+    # τ: "every seed's greedy swing-up ends below every seed of the preset"
+    assert max(exp.final("τ = 0.001 (MATLAB)")) < min(shipped)
+    # noise: "yet the greedy returns overlap those of the preset"
+    assert _overlap(exp.final("MATLAB's noise"), shipped)
+    # networks: "one seed learns a swing-up close to the preset's, the other two end far below"
+    networks = sorted(exp.final("MATLAB's networks and learning settings"))
+    assert networks[2] > min(shipped) - 50 and networks[1] < min(shipped) - 300
+
+
+def test_03_the_tau_sweep():
+    exp = _load("pendulum-ddpg-departures")
+    # "With τ = 0.001 no seed learns the swing-up within 25 episodes" (below every seed of the
+    # preset, as 04 says); "τ = 0.05 meets MATLAB's rule on every seed, and every seed's greedy
+    # return is above every seed's of the preset"
+    assert exp.settings["max_episodes"] == 25
+    assert max(exp.final("τ = 0.001 (MATLAB)")) < -1000
+    assert None not in _rule_episodes(exp, "τ = 0.05", "pendulum-ddpg")
+    assert min(exp.final("τ = 0.05")) > max(exp.final("as shipped"))

@@ -36,16 +36,17 @@ def compare(
     baseline: str | None = None,
     *,
     rule: Callable[[TrainingHistory], dict[str, Any] | None] | None = None,
+    variants: list[str] | None = None,
 ) -> str:
     """One block per variant of ``exp``: greedy return per seed and its median, episodes
     trained and (with ``rule``, e.g. ``Task.first_meets_matlab_rule``) the episode at which
-    the rule was first met ("—": not met).
+    the rule was first met ("—": not met). ``variants``: a subset, in its order (default all).
     Every variant but ``baseline`` (default: the first) also gets its difference of medians
     from the baseline, and whether their ranges over the seeds overlap."""
     baseline = baseline or exp.variants[0]
     base = exp.final(baseline)
     lines = []
-    for label in exp.variants:
+    for label in variants or exp.variants:
         returns = exp.final(label)
         runs = exp.histories[label]
         lines.append(f"{label} (the baseline)" if label == baseline else label)
