@@ -11,12 +11,13 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from rlcourse.acc_metrics import intrusion
 from rlcourse.agents.base import AgentConfig, BaseAgent
 from rlcourse.agents.ddpg import DDPG_PRESETS, DDPGAgent
 from rlcourse.agents.dqn import DQN_PRESETS, DQNAgent
@@ -24,7 +25,14 @@ from rlcourse.agents.reinforce import REINFORCE_PRESETS, ReinforceAgent
 from rlcourse.agents.tabular import QLearningAgent, SarsaAgent
 from rlcourse.config import quick_mode
 from rlcourse.references import ACC_BEST_KNOWN_MEAN, PENDULUM_BEST_KNOWN
-from rlcourse.training import TrainingHistory, TrainingOptions, evaluate, stop_metric, train
+from rlcourse.training import (
+    TrainingHistory,
+    TrainingOptions,
+    Trajectory,
+    evaluate,
+    stop_metric,
+    train,
+)
 
 __all__ = ["Task", "TASKS", "get", "names", "ACC_LEAD_STARTS", "ACC_VALIDATION_STARTS"]
 
@@ -76,6 +84,9 @@ class Task:
     """One line for ``--help``."""
     env_kwargs: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     """Arguments of ``gym.make(env_id, ...)``, e.g. ``{"observation": "radar"}``."""
+    episode_metrics: Callable[[Trajectory], Mapping[str, float]] | None = None
+    """Measures of an evaluation episode beside its return (name → value), e.g.
+    ``rlcourse.acc_metrics.intrusion``; ``evaluate`` reports each as a list, one per episode."""
 
     def make_env(self, **kwargs: Any) -> gym.Env:
         """A fresh environment of this task (``kwargs`` override ``env_kwargs``)."""
@@ -157,8 +168,15 @@ class Task:
         """Deterministic evaluation: ``{"return": mean, "returns": [...], ...}``.
 
         ACC: one episode per lead start in ``ACC_LEAD_STARTS``, plus ``"return_80m"``
-        (MATLAB's demonstration start). Other tasks: ``episodes`` seeded episodes.
+        (MATLAB's demonstration start) and, per start like ``"returns"``, ``"time_inside_s"``
+        and ``"max_intrusion_m"`` (``episode_metrics``). Other tasks: ``episodes`` seeded
+        episodes.
         """
+        measured: list[Mapping[str, float]] = []  # one entry per episode
+
+        def measure(trajectory: Trajectory) -> None:
+            measured.append(self.episode_metrics(trajectory))
+
         env = self.make_env()
         try:
             if self.evaluation_reset_options:
@@ -173,10 +191,13 @@ class Task:
                 seed=seed,
                 reset_options=reset_options,
                 max_steps=self.evaluation_max_steps,
+                on_episode=None if self.episode_metrics is None else measure,
             )
         finally:
             env.close()
         result: dict[str, Any] = {"return": float(np.mean(returns)), "returns": returns}
+        for key in measured[0] if measured else ():
+            result[key] = [metrics[key] for metrics in measured]
         if self.evaluation_reset_options:
             result["reset_options"] = list(self.evaluation_reset_options)
             for options, value in zip(self.evaluation_reset_options, returns, strict=True):
@@ -233,6 +254,7 @@ _ACC_DDPG = Task(
     options_quick=_opts(max_episodes=2, max_steps_per_episode=600, stop_criteria=None),
     preset_options=(("acc", _ACC_TUNED),),
     evaluation_reset_options=tuple({"x0_lead": x} for x in ACC_LEAD_STARTS),
+    episode_metrics=intrusion,
     stop_value=260.0,
     optimum=ACC_BEST_KNOWN_MEAN,
     description="DDPG adaptive cruise control (MATLAB stop: one episode ≥ 260)",

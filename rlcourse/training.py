@@ -14,6 +14,7 @@ import dataclasses
 import math
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -230,11 +231,13 @@ def evaluate(
     seed: int | None = None,
     reset_options: tuple[dict[str, Any], ...] | list[dict[str, Any]] | None = None,
     max_steps: int | None = None,
+    on_episode: Callable[[Trajectory], Any] | None = None,
 ) -> list[float]:
     """Deterministic returns of ``episodes`` simulated episodes.
 
     Episode k resets with seed ``seed + k`` (if a seed is given) and with
-    ``reset_options[k % len(reset_options)]`` (if given).
+    ``reset_options[k % len(reset_options)]`` (if given). ``on_episode(trajectory)`` is
+    called after each episode with its ``Trajectory`` (e.g. to measure more than the return).
     """
     returns = []
     for k in range(episodes):
@@ -242,6 +245,8 @@ def evaluate(
         episode_seed = None if seed is None else seed + k
         trajectory = simulate(policy, env, max_steps=max_steps, seed=episode_seed, options=options)
         returns.append(trajectory.total_reward)
+        if on_episode is not None:
+            on_episode(trajectory)
     return returns
 
 

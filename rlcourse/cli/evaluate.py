@@ -52,7 +52,14 @@ def run(args: argparse.Namespace) -> int:
         label = (
             f"episode {i + 1}" if opts is None else ", ".join(f"{k}={v}" for k, v in opts.items())
         )
-        print(f"{label}: {value:.2f}")
+        # ACC (``rlcourse.acc_metrics``): time with d_rel < d_safe and the deepest d_safe − d_rel
+        inside = (
+            f"   inside d_safe {result['time_inside_s'][i]:4.1f} s, "
+            f"deepest {result['max_intrusion_m'][i]:5.2f} m"
+            if "time_inside_s" in result
+            else ""
+        )
+        print(f"{label}: {value:.2f}{inside}")
     print(f"mean return: {result['return']:.2f}")
     if "return_80m" in result:
         print(f"return from the 80 m start: {result['return_80m']:.2f}")
