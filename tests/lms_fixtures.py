@@ -18,7 +18,7 @@ import nbformat
 from test_grading import GOOD_EG, GOOD_QR, NB, WRONG_EG, WRONG_QR, course_notebook
 
 QUESTION = "1.5"
-PROMPT = "**Question 1.6.** Why does SARSA walk further from the cliff than Q-learning?"
+PROMPT = "**Question 1.5.** Why does SARSA walk further from the cliff than Q-learning?"
 PLACEHOLDER = "*Write your answer here.*"
 
 

@@ -19,7 +19,7 @@ def dqn_targets(rewards, next_q_target, terminated, gamma):
     return rewards + gamma * next_q_target.max(dim=1).values
 
 def dqn_loss(q_values, actions, targets):
-    raise NotImplementedError("Exercise 2.5: compute the loss L of eq. 4.3")
+    raise NotImplementedError("Exercise 2.4: compute the loss L of eq. 4.3")
 """
 CELLS = [
     WRONG,
@@ -51,10 +51,10 @@ def test_in_jupyter_a_failing_check_shows_its_message_and_run_all_goes_on(monkey
     wrong, blank = nb.cells[1].outputs, nb.cells[2].outputs
     assert [o.output_type for o in wrong] == ["display_data"]
     html = wrong[0].data["text/html"]
-    assert "Exercise 2.4 dqn_targets: bootstraps from a terminal state" in html
+    assert "Exercise 2.3 dqn_targets: bootstraps from a terminal state" in html
     assert "expected" in html and "got" in html and "hint" in html
-    assert wrong[0].data["text/plain"].startswith("✗ Exercise 2.4 dqn_targets")
-    assert blank[0].data["text/plain"].startswith("· Exercise 2.5 dqn_loss: not implemented yet")
+    assert wrong[0].data["text/plain"].startswith("✗ Exercise 2.3 dqn_targets")
+    assert blank[0].data["text/plain"].startswith("· Exercise 2.4 dqn_loss: not implemented yet")
     # the status table and solution_or_reference still see the failures (they use verdict)
     assert "does not pass its check yet" in nb.cells[3].outputs[0].text
     table = nb.cells[4].outputs[0].text

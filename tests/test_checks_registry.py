@@ -16,18 +16,18 @@ CONTRACT = {
         "quadratic_reward",
         "shaped_reward",
         "epsilon_greedy",
+        "predict_greedy_frequency",
         "q_learning_update",
         "sarsa_update",
-        "predict_greedy_frequency",
         "predict_cliff_paths",
     ],
     "02_dqn": [
         "decay_epsilon",
+        "predict_epsilon_floor",
         "dqn_targets",
         "dqn_loss",
         "soft_update",
         "dqn_learn_step",
-        "predict_epsilon_floor",
     ],
     "03_ddpg": [
         "discounted_returns",
@@ -50,9 +50,9 @@ CONTRACT = {
         "car_transfer_function",
         "safe_distance",
         "reference_velocity",
+        "predict_acc_mode",
         "acc_reward",
         "acc_is_done",
-        "predict_acc_mode",
         "predict_tailgating_return",
     ],
 }
@@ -214,7 +214,7 @@ def test_solution_or_reference_rejects_unknown_names():
 
 def test_summary_table(capsys):
     def not_started(*args, **kwargs):
-        raise NotImplementedError("Exercise 2.5")
+        raise NotImplementedError("Exercise 2.4")
 
     namespace = {
         "decay_epsilon": dqn.de_ok,

@@ -1,4 +1,4 @@
-"""The DQN learning step (exercise 2.2): what its check hands the student's function, and DQNAgent
+"""The DQN learning step (exercise 2.6): what its check hands the student's function, and DQNAgent
 running a given learning step (the optimizer's transport is tested in test_optimizer_transport)."""
 
 import dataclasses

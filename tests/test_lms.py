@@ -190,7 +190,7 @@ def test_export_moodle_worksheet_and_canvas_gradebook(tmp_path: Path, course: Pa
     )
     out = tmp_path / "moodle.csv"
     warnings = export_grades(book, "moodle", out, roster=moodle / "students.csv", course_dir=course)
-    # question 1.6 is marked by hand and nobody has a mark yet: each student and the user are told
+    # question 1.5 is marked by hand and nobody has a mark yet: each student and the user are told
     assert any("3 answer(s) to mark by hand have no mark yet" in w for w in warnings), warnings
     assert any("grades_answers/marks.csv" in w for w in warnings), warnings
     with open(out, newline="", encoding="utf-8") as f:

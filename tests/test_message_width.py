@@ -52,7 +52,7 @@ def test_a_long_symptom_wraps_and_reads_back_whole():
     )
     message = _fail(symptom=symptom, expected=1.0, got=2.0, hint="look at eq. 4.2 " * 12)
     assert_fits(message)
-    assert headline(message) == f"Exercise 2.4 dqn_targets: {symptom}"
+    assert headline(message) == f"Exercise 2.3 dqn_targets: {symptom}"
     head, rest = split_message(message)
     assert len(head) > 1 and all(line.startswith("    ") for line in head[1:])
     assert rest[0].startswith("  expected  1.0") and rest[1].startswith("  got       2.0")
@@ -61,14 +61,14 @@ def test_a_long_symptom_wraps_and_reads_back_whole():
         line.replace("\x1b[1;31m", "").replace("\x1b[0m", "")
         for line in feedback.CheckFailure(message, symptom)._render_traceback_()
     ]
-    assert shown[0].startswith("CheckFailure: Exercise 2.4")
+    assert shown[0].startswith("CheckFailure: Exercise 2.3")
     assert not any(_nbgrader_shows(line).endswith("...") for line in shown)
 
 
 def test_a_short_message_is_unchanged_in_shape():
     message = _fail(symptom="bootstraps from a terminal state", expected=1.0, got=2.0)
     assert message.splitlines() == [
-        "Exercise 2.4 dqn_targets: bootstraps from a terminal state",
+        "Exercise 2.3 dqn_targets: bootstraps from a terminal state",
         "  expected  1.0",
         "  got       2.0",
     ]

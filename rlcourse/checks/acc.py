@@ -400,7 +400,7 @@ def check_acc_is_done(fn: Any) -> None:
 # --------------------------------------------------------------------------- 5.6 mode (question)
 
 MODE_QUESTION = {"v_ego": 30.0, "d_rel": 50.0, "v_lead": 28.0, "v_set": 30.0}
-"""The situation of question 5.5: speeds in m/s, the distance to the lead car in m."""
+"""The situation of question 5.4: speeds in m/s, the distance to the lead car in m."""
 
 _MODE_OPTIONS = {  # key → (mode, velocity error e in m/s)
     "a": ("speed", 0.0),
@@ -424,7 +424,7 @@ def _mode_answer() -> str:
 
 
 def predict_acc_mode() -> str:
-    """Reference answer of question 5.5."""
+    """Reference answer of question 5.4."""
     return _mode_answer()
 
 

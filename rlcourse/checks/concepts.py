@@ -757,7 +757,7 @@ def check_sarsa_update(fn: Any) -> None:
 # --------------------------------------------------------------------------- 1.7, 1.8 predictions
 
 GREEDY_FREQUENCY_SETTING = {"n_actions": 4, "epsilon": 0.2}
-"""The setting of prediction 1.6: four actions, one of them greedy, ε = 0.2."""
+"""The setting of prediction 1.5: four actions, one of them greedy, ε = 0.2."""
 
 
 def greedy_frequency() -> float:

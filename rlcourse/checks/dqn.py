@@ -987,7 +987,7 @@ def _check_learn_result(c: Check, case: dict, res: CallResult) -> None:
 # --------------------------------------------------------------------------- 2.6 a prediction
 
 FLOOR_SETTINGS = {"epsilon": 1.0, "decay_rate": 0.001, "epsilon_min": 0.02}
-"""The CartPole preset's ε schedule, which question 2.3 asks about."""
+"""The CartPole preset's ε schedule, which question 2.2 asks about."""
 
 
 def epsilon_floor_steps(epsilon: float, decay_rate: float, epsilon_min: float) -> int:

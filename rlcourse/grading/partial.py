@@ -6,7 +6,7 @@ names a given mistake::
     "rlcourse": {"role": "check", "exercise": "dqn_targets",
                  "partial": {"bootstraps from a terminal state": 2}}
 
-A ``fail`` whose message's first line (``Exercise 2.4 dqn_targets: bootstraps from a terminal
+A ``fail`` whose message's first line (``Exercise 2.3 dqn_targets: bootstraps from a terminal
 state``) contains the declared mistake (case-insensitive) earns those points; several
 matching mistakes earn the largest. A pass earns all the points; ``error``, ``timeout``,
 ``missing`` and a fail naming no declared mistake earn none. Each declared value is more than
