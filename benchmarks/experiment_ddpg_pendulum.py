@@ -6,8 +6,8 @@
 
 Every run trains the course's preset ``DDPG_PRESETS["pendulum"]`` for a fixed number of
 episodes (no early stop, so the curves compare episode by episode), single-threaded, then
-evaluates the greedy actor on three swing-ups from hanging; about 2 CPU-seconds per episode
-on an idle machine, some 4 CPU-minutes for the six runs::
+evaluates the greedy actor on three swing-ups from hanging; about 9 CPU-seconds per episode
+(two mini-batches of 256 per sample), some 19 CPU-minutes for the six runs::
 
     OMP_NUM_THREADS=1 python -m benchmarks.experiment_ddpg_pendulum --episodes 20 --seeds 0 1 2
 
