@@ -32,7 +32,10 @@ def test_wrong_implementation_is_named(name, fn, symptom):
 @pytest.mark.parametrize("name", list(CORRECT))
 @pytest.mark.parametrize("bad_fn, symptom", [pytest.param(*b, id=b[0].__name__) for b in bad.BAD])
 def test_bad_code_ends_as_assertion(name, bad_fn, symptom, monkeypatch, capsys):
-    monkeypatch.setenv("RLCOURSE_CHECK_TIMEOUT", "0.15")
+    # a short limit only where the bad code never returns; the others must not be cut short on a
+    # loaded machine (a SystemExit that took 0.15 s to reach reads as an endless loop)
+    never_returns = "did not return within" in symptom
+    monkeypatch.setenv("RLCOURSE_CHECK_TIMEOUT", "0.15" if never_returns else "2")
     message, printed = run(name, bad_fn)
     assert message is not None
     assert symptom in first_line(message), message
