@@ -23,6 +23,16 @@ _ENV = gym.make("rlcourse/AdaptiveCruiseControl-v0").unwrapped
 TS, A_MIN, A_MAX = _ENV.ts, _ENV.min_accel, _ENV.max_accel
 T_GAP, D_DEFAULT, V_SET = _ENV.t_gap, _ENV.d_default, _ENV.v_set
 BONUS_E2 = 0.25  # M = 1 when e² ≤ 0.25
+# smoothing widths of the bonus (τ_b, (m/s)²) and the mode switch (τ_d, m), wide to sharp:
+# the annealing schedule of optimum_acc (sequences) and policy_gradient_acc (networks)
+SCHEDULE: tuple[tuple[float, float], ...] = (
+    (0.3, 2.0),
+    (0.1, 1.0),
+    (0.03, 0.3),
+    (0.01, 0.1),
+    (0.003, 0.03),
+    (0.001, 0.01),
+)
 
 
 def car_matrices() -> tuple[np.ndarray, np.ndarray, np.ndarray]:

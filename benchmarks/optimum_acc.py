@@ -37,6 +37,7 @@ from benchmarks.acc_problem import (
     A_MIN,
     D_DEFAULT,
     HORIZON,
+    SCHEDULE,
     T_GAP,
     V_SET,
     AccProblem,
@@ -45,16 +46,6 @@ from benchmarks.acc_problem import (
 from benchmarks.common import ACC_STARTS, OPTIMUM_FILE, update_optimum_file
 from rlcourse.baselines import AccPIController
 from rlcourse.training import simulate
-
-# widths (τ_b in (m/s)², τ_d in m), from wide to sharp
-SCHEDULE: tuple[tuple[float, float], ...] = (
-    (0.3, 2.0),
-    (0.1, 1.0),
-    (0.03, 0.3),
-    (0.01, 0.1),
-    (0.003, 0.03),
-    (0.001, 0.01),
-)
 
 
 def anneal(

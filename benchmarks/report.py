@@ -32,6 +32,13 @@ from rlcourse.training import evaluate
 
 RESULTS_MD = Path(__file__).resolve().parent / "RESULTS.md"
 BEGIN, END = "<!-- BEGIN GENERATED -->", "<!-- END GENERATED -->"
+# keys of results/optimum.json written by policy_search_acc and policy_gradient_acc
+FEEDBACK_LAWS = {
+    "acc_policy_search": "best feedback law of [e, ∫e, v_ego] found by direct search",
+    "acc_policy_gradient": "the same, improved by policy gradients through the car model",
+    "acc_policy_search_radar": "best feedback law of the radar observation, direct search",
+    "acc_policy_gradient_radar": "the same, improved by policy gradients through the car model",
+}
 
 
 def _machine_lines() -> list[str]:
@@ -113,15 +120,32 @@ def _optimum_lines() -> list[str]:
             + " | ".join(f"{p:+.1f}" for p in pi)
             + f" | {np.mean(pi):+.1f} |",
         ]
-        search = data.get("acc_policy_search")
-        if search:
+        laws = [(FEEDBACK_LAWS[key], data[key]) for key in FEEDBACK_LAWS if key in data]
+        for label, law in laws:
             lines.append(
-                "| best feedback law of [e, ∫e, v_ego] found by direct search (`"
-                + search["command"]
-                + "`) | "
-                + " | ".join(f"{r:+.1f}" for r in search["returns"])
-                + f" | {search['mean']:+.1f} |"
+                f"| {label} (`{law['command']}`) | "
+                + " | ".join(f"{r:+.1f}" for r in law["returns"])
+                + f" | {law['mean']:+.1f} |"
             )
+        intruding = [(label, law) for label, law in laws if "time_inside_s" in law]
+        if intruding:
+            lines += [
+                "",
+                "Time inside the safe distance (s) / deepest intrusion (m) of each feedback law "
+                "(the reward does not ask for the distance):",
+                "",
+                f"| policy | {header} |",
+                "|---|" + "---|" * len(ACC_STARTS),
+            ]
+            for label, law in intruding:
+                lines.append(
+                    f"| {label} | "
+                    + " | ".join(
+                        f"{t:.1f} / {d:.1f}"
+                        for t, d in zip(law["time_inside_s"], law["max_intrusion_m"], strict=True)
+                    )
+                    + " |"
+                )
         lines.append("")
     return lines
 

@@ -12,6 +12,7 @@ __all__ = [
     "ACC_BEST_KNOWN",
     "ACC_BEST_KNOWN_MEAN",
     "ACC_POLICY_SEARCH_MEAN",
+    "ACC_BEST_FEEDBACK_LAW",
 ]
 
 PENDULUM_BEST_KNOWN = -680.2
@@ -36,3 +37,11 @@ ACC_BEST_KNOWN_MEAN = 107.7
 ACC_POLICY_SEARCH_MEAN = 18.0
 """ACC: mean over the seven starts of the best feedback law of the agent's observation found by
 direct search, no learning (``python -m benchmarks.policy_search_acc``)."""
+
+ACC_BEST_FEEDBACK_LAW: dict[str, float] = {"matlab": 25.7, "radar": 37.1}
+"""ACC, for each ``observation`` of the env ("matlab": [e, ∫e, v_ego]; "radar": with
+d_rel − d_safe and v_lead − v_ego): the mean over the seven starts of the best feedback law
+found, the cross-entropy search's best network improved by policy gradients through the car
+model (``python -m benchmarks.policy_search_acc --observation ...``, then
+``python -m benchmarks.policy_gradient_acc --observation ...``). The yardstick for an agent of
+that observation: unlike ``ACC_BEST_KNOWN``, it does not know where the lead car starts."""

@@ -54,6 +54,7 @@ CONTRACT = {
         "acc_reward",
         "acc_is_done",
         "predict_tailgating_return",
+        "safe_distance_reward",
     ],
 }
 

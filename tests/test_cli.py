@@ -114,3 +114,27 @@ def test_bad_stop_flag_is_a_clear_error(tmp_path, capsys):
     args[-1] = "BestReward=3"
     assert main(args) == 2
     assert "unknown stop_criteria 'BestReward'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("name", "observation"), [("acc-ddpg", "matlab"), ("acc-ddpg-radar", "radar")]
+)
+def test_evaluate_sets_an_acc_agent_beside_its_yardsticks(name, observation, capsys):
+    import re
+
+    from rlcourse import pretrained, references, tasks
+    from rlcourse.baselines import AccPIController
+    from rlcourse.training import evaluate
+
+    assert main(["evaluate", str(pretrained.path(name))]) == 0
+    out = capsys.readouterr().out
+    result = tasks.get(name).evaluate(pretrained.load(name))
+    starts = [{"x0_lead": x} for x in tasks.ACC_LEAD_STARTS]
+    pi = evaluate(
+        AccPIController(), tasks.get("acc-ddpg").make_env(), episodes=7, reset_options=starts
+    )
+    beaten = sum(a > p for a, p in zip(result["returns"], pi, strict=True))
+    assert f"mean {sum(pi) / 7:.2f}; the agent beats it from {beaten} of 7 starts" in out
+    law = references.ACC_BEST_FEEDBACK_LAW[observation]
+    gap = re.search(r"best feedback law found for .*: mean (\S+) \(the agent: (\S+)\)", out)
+    assert float(gap[1]) == law and float(gap[2]) == pytest.approx(result["return"] - law, abs=0.05)

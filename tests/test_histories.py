@@ -74,9 +74,9 @@ def test_train_command_writes_the_history_it_trained_with(tmp_path):
     assert history.stop_reason == manifest["stop_reason"]
 
 
-# The shipped agents whose recorded command, re-run, gave the identical checkpoint, so their
-# history is the one of the shipped agent.
-WITH_HISTORY = ("pendulum-ddpg", "pendulum-dqn")
+# The shipped agents whose history is the shipped agent's own: their recorded command, re-run,
+# gave the identical checkpoint, or (acc-ddpg-radar) the history was written by the same run.
+WITH_HISTORY = ("pendulum-ddpg", "pendulum-dqn", "acc-ddpg-radar")
 
 
 @pytest.mark.parametrize("name", WITH_HISTORY)

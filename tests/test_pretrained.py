@@ -3,7 +3,7 @@ file is a failure)."""
 
 import pytest
 
-from rlcourse import pretrained, tasks
+from rlcourse import pretrained, references, tasks
 from rlcourse.baselines import AccPIController
 from rlcourse.tasks import ACC_LEAD_STARTS
 from rlcourse.training import evaluate
@@ -12,13 +12,14 @@ from rlcourse.training import evaluate
 TARGETS = {
     "pendulum-dqn": -1100.0,  # MATLAB's DQN stop value
     "pendulum-ddpg": -740.0,  # MATLAB's DDPG stop value
-    # ACC, mean over the seven lead starts: the shipped agent must beat the tuned PI
-    # controller on e (mean -175.0, docs/reference.md), at every start (test below).
-    # Issue 3's target (>= 50) is not met; it is the strict xfail below, so the day an agent
-    # reaches it the suite says so.
+    # ACC, mean over the seven lead starts: each shipped agent must beat the tuned PI
+    # controller on e (mean -175.0, docs/reference.md), at every start (test below). The goal
+    # of coming within 10 of the best feedback law of its observation is not met; it is the
+    # strict xfail below, so the day an agent reaches it the suite says so.
     "acc-ddpg": -175.0,
+    "acc-ddpg-radar": -175.0,
 }
-ACC_ISSUE_TARGET = 50.0
+ACC_AGENTS = {"acc-ddpg": "matlab", "acc-ddpg-radar": "radar"}  # agent -> its observation
 
 
 @pytest.mark.parametrize("name", pretrained.NAMES)
@@ -29,7 +30,7 @@ def test_pretrained_agent_reaches_its_target(name):
     for seed in (11, 12):  # fresh seeds, not the training seed
         result = task.evaluate(agent, seed=seed)
         assert result["return"] >= TARGETS[name], (name, seed, result)
-    if name == "acc-ddpg":
+    if name in ACC_AGENTS:
         assert len(result["returns"]) == len(ACC_LEAD_STARTS)
 
 
@@ -55,24 +56,26 @@ def test_evaluation_is_the_one_its_manifest_records(name):
         assert result["returns"] == pytest.approx(recorded["returns"], abs=0.01)
 
 
-def test_acc_agent_beats_the_pi_controller_at_every_start():
-    task = tasks.get("acc-ddpg")
+@pytest.mark.parametrize("name", ACC_AGENTS)
+def test_acc_agent_beats_the_pi_controller_at_every_start(name):
+    task = tasks.get(name)
     starts = task.evaluation_reset_options
-    agent_returns = task.evaluate(pretrained.load("acc-ddpg"))["returns"]
-    pi_returns = evaluate(AccPIController(), task.make_env(), episodes=7, reset_options=starts)
+    agent_returns = task.evaluate(pretrained.load(name))["returns"]
+    matlab_env = tasks.get("acc-ddpg").make_env()  # the PI controller reads [e, ∫e, v_ego]
+    pi_returns = evaluate(AccPIController(), matlab_env, episodes=7, reset_options=starts)
     for start, ours, pi in zip(starts, agent_returns, pi_returns, strict=True):
         assert ours > pi, (start, ours, pi)
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="shipped ACC agent averages -15.5 over the seven starts (the best feedback law "
-    "found by direct policy search: +18.0); target is >= 50",
+    reason="each shipped ACC agent's mean (its manifest's evaluation) is more than 10 below the "
+    "best feedback law of its observation (rlcourse.references.ACC_BEST_FEEDBACK_LAW)",
 )
-def test_acc_agent_reaches_the_issue_target():
-    agent = pretrained.load("acc-ddpg")
-    result = tasks.get("acc-ddpg").evaluate(agent, seed=11)
-    assert result["return"] >= ACC_ISSUE_TARGET, result
+@pytest.mark.parametrize("name", ACC_AGENTS)
+def test_acc_agent_comes_within_10_of_the_best_feedback_law(name):
+    result = tasks.get(name).evaluate(pretrained.load(name), seed=11)
+    assert result["return"] >= references.ACC_BEST_FEEDBACK_LAW[ACC_AGENTS[name]] - 10.0, result
 
 
 def test_unknown_name_is_a_clear_error():

@@ -19,7 +19,7 @@ import nbformat
 import numpy as np
 import pytest
 
-from rlcourse import references, tasks
+from rlcourse import pretrained, references, tasks
 
 ROOT = Path(__file__).resolve().parents[1]
 OPTIMUM = json.loads((ROOT / "benchmarks" / "results" / "optimum.json").read_text())
@@ -73,6 +73,23 @@ def test_acc_best_known_are_the_benchmark_optima():
         np.mean(list(references.ACC_BEST_KNOWN.values())), 1
     )
     assert references.ACC_POLICY_SEARCH_MEAN == round(OPTIMUM["acc_policy_search"]["mean"], 1)
+
+
+@pytest.mark.parametrize("observation", ["matlab", "radar"])
+def test_best_feedback_laws_are_the_benchmarks_and_beat_the_search(observation):
+    suffix = "" if observation == "matlab" else "_radar"
+    gradient, search = (
+        OPTIMUM[f"acc_policy_gradient{suffix}"],
+        OPTIMUM[f"acc_policy_search{suffix}"],
+    )
+    assert references.ACC_BEST_FEEDBACK_LAW[observation] == round(gradient["mean"], 1)
+    assert gradient["mean"] == pytest.approx(np.mean(gradient["returns"]))
+    assert gradient["mean"] >= search["mean"]  # it starts from the search's best and keeps the best
+    assert gradient["mean"] < references.ACC_BEST_KNOWN_MEAN  # a policy cannot beat the planner
+    for law in (gradient, search):
+        assert law["command"].startswith("python -m benchmarks.policy_")
+        assert f"--observation {observation}" in law["command"]
+        assert len(law["returns"]) == len(law["time_inside_s"]) == len(tasks.ACC_LEAD_STARTS)
 
 
 def test_tasks_draw_the_best_known_returns():
@@ -179,3 +196,20 @@ def test_nothing_cites_a_file_outside_the_repository():
         text = (ROOT / name).read_text(errors="replace")
         found += [f"{name}: {word}" for word in OUTSIDE if word in text]
     assert not found, "cites a file that is not in the repository:\n" + "\n".join(found)
+
+
+# (text the README's ACC summary quotes, where the value comes from)
+README_QUOTES = [
+    ("+25.7", lambda: references.ACC_BEST_FEEDBACK_LAW["matlab"]),
+    ("+37.1", lambda: references.ACC_BEST_FEEDBACK_LAW["radar"]),
+    ("-15.5", lambda: pretrained.manifest("acc-ddpg")["evaluation"]["return"]),
+    ("-38.8", lambda: pretrained.manifest("acc-ddpg-radar")["evaluation"]["return"]),
+]
+
+
+@pytest.mark.parametrize(("quoted", "source"), README_QUOTES, ids=[q[0] for q in README_QUOTES])
+def test_readme_quotes_its_sources(quoted, source):
+    summary = _plain((ROOT / "README.md").read_text())
+    summary = summary[summary.index("- **Adaptive cruise control**") :]
+    assert quoted in summary.split("\n\n")[0], f"the README's ACC summary no longer quotes {quoted}"
+    assert float(quoted) == pytest.approx(round(source(), 1), abs=1e-9)

@@ -153,3 +153,34 @@ def test_03_the_tau_sweep():
     assert max(exp.final("τ = 0.001 (MATLAB)")) < -1000
     assert None not in _rule_episodes(exp, "τ = 0.05", "pendulum-ddpg")
     assert min(exp.final("τ = 0.05")) > max(exp.final("as shipped"))
+
+
+def test_05_the_safe_distance_reward_keeps_the_distance_and_costs_return():
+    from rlcourse import pretrained
+    from rlcourse.baselines import AccPIController
+    from rlcourse.training import evaluate
+
+    exp = _load("acc-safe-distance")
+    matlab, safe = exp.variants
+    a, b = (exp.settings["per_start"][label] for label in (matlab, safe))
+    manifest = pretrained.manifest("acc-ddpg-radar")
+    # "The shipped radar agent ... same seed and budget": the agent without the cost is it
+    assert exp.seeds == [manifest["seed"]] and exp.settings["task"] == manifest["task"]
+    assert a["returns"] == pytest.approx(manifest["evaluation"]["returns"], abs=0.01)
+    assert exp.histories[safe][0].episodes == manifest["episodes"]
+    # "spends less time inside the safe distance from every start and never gets as deep"
+    assert all(t_safe < t for t_safe, t in zip(b["time_inside_s"], a["time_inside_s"], strict=True))
+    assert all(
+        d_safe < d for d_safe, d in zip(b["max_intrusion_m"], a["max_intrusion_m"], strict=True)
+    )
+    # "from 41 m, where it starts 7 m inside, it gets no deeper than it starts"
+    starts = exp.settings["lead_starts"]
+    assert starts[0] == 41.0 and b["max_intrusion_m"][0] == pytest.approx(7.0, abs=1e-6)
+    # "the return it gives up is large" (eq. 4.15's mean), "from some starts eq. 4.15 even
+    # ranks it below the PI controller"
+    assert np.mean(a["returns"]) - np.mean(b["returns"]) > 50.0
+    env = tasks.get("acc-ddpg").make_env()
+    pi = evaluate(
+        AccPIController(), env, episodes=7, reset_options=[{"x0_lead": x} for x in starts]
+    )
+    assert any(r < p for r, p in zip(b["returns"], pi, strict=True))

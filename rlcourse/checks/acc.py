@@ -18,6 +18,7 @@ from rlcourse.envs.acc_model import (
     car_transfer_function,
     reference_velocity,
     safe_distance,
+    safe_distance_reward,
 )
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "check_reference_velocity",
     "check_acc_reward",
     "check_acc_is_done",
+    "check_safe_distance_reward",
     "check_predict_acc_mode",
     "check_predict_tailgating_return",
     "MODE_QUESTION",
@@ -314,7 +316,7 @@ def check_acc_reward(fn: Any) -> None:
     c.passed()
 
 
-# --------------------------------------------------------------------------- 5.5 termination
+# --------------------------------------------------------------------------- 5.6 termination
 
 
 def _as_bool(c: Check, value: Any, inputs: dict, expected: bool) -> bool:
@@ -397,7 +399,7 @@ def check_acc_is_done(fn: Any) -> None:
     )
 
 
-# --------------------------------------------------------------------------- 5.6 mode (question)
+# --------------------------------------------------------------------------- 5.4 mode (question)
 
 MODE_QUESTION = {"v_ego": 30.0, "d_rel": 50.0, "v_lead": 28.0, "v_set": 30.0}
 """The situation of question 5.4: speeds in m/s, the distance to the lead car in m."""
@@ -480,3 +482,140 @@ def check_predict_tailgating_return(fn: Any) -> None:
         "mode, so which v_ref)? Then e = v_ref − v_ego and u_{t−1}; eq. 4.15 sees only those "
         "two, not the distance itself. Sum over the 600 samples.",
     )
+
+
+# ------------------------------------------------------------ 5.8 a reward for the safe distance
+
+_OUTSIDE = (0.0, 0.5, 20.0)  # m, d_rel − d_safe ≥ 0: the distance is kept
+_DEPTHS = (0.5, 2.0, 5.0, 10.0)  # m, d_safe − d_rel > 0: inside the safe distance
+_WEAKEST_AT_5M = 1.0  # per sample: the bonus M that tracking can earn
+
+
+@exercise(
+    "safe_distance_reward",
+    "05_acc",
+    "5.8",
+    "A reward that keeps the safe distance",
+    safe_distance_reward,
+)
+def check_safe_distance_reward(fn: Any) -> None:
+    """Check the design ``safe_distance_reward(e, u_prev, d_rel, d_safe) -> float`` by four
+    properties, not one formula: it equals eq. 4.15 (``acc_reward``) wherever d_rel ≥ d_safe; it
+    is lower inside the safe distance; the deeper the intrusion, the lower; and a 5 m intrusion
+    costs at least the bonus of 1 per sample."""
+    c = Check("safe_distance_reward", fn)
+    rng = c.rng
+
+    def u(lo: float, hi: float) -> float:
+        return round(float(rng.uniform(lo, hi)), 2)
+
+    situations = [(u(-2.0, 2.0), u(-1.5, 1.5), u(30.0, 55.0)) for _ in range(3)]
+    situations.append((0.3, 0.0, 38.0))  # earns the bonus: M = 1
+    calls, where = [], []
+    for e, a, d_safe in situations:
+        for gap in (*_OUTSIDE, *(-d for d in _DEPTHS)):
+            calls.append(((e, a, round(d_safe + gap, 2), d_safe), {}))
+            where.append({"e": e, "u_prev": a, "d_rel": round(d_safe + gap, 2), "d_safe": d_safe})
+    results = c.call_many(calls, lambda i: where[i])
+    got = [c.number(res.value, where[i]) for i, res in enumerate(results)]
+    c.n_cases = len(calls)
+    per = len(_OUTSIDE) + len(_DEPTHS)
+    for k, (e, a, _) in enumerate(situations):
+        base, first = acc_reward(e, a), k * per
+        outside = got[first : first + len(_OUTSIDE)]
+        inside = got[first + len(_OUTSIDE) : first + per]
+        _check_outside(c, base, outside, inside, where[first : first + per])
+        _check_inside(c, base, inside, where[first + len(_OUTSIDE) : first + per])
+    c.passed(
+        f"all {c.n_cases} cases pass; cost {_cost_at(situations, got, 2):.2f} per sample "
+        f"at 5 m inside, {_cost_at(situations, got, 3):.2f} at 10 m"
+    )
+
+
+def _cost_at(situations: list, got: list[float], depth_index: int) -> float:
+    """The mean cost (eq. 4.15's reward minus yours) at ``_DEPTHS[depth_index]`` m inside."""
+    per = len(_OUTSIDE) + len(_DEPTHS)
+    costs = [
+        acc_reward(e, a) - got[k * per + len(_OUTSIDE) + depth_index]
+        for k, (e, a, _) in enumerate(situations)
+    ]
+    return float(np.mean(costs))
+
+
+def _check_outside(
+    c: Check, base: float, outside: list[float], inside: list[float], inputs: list[dict]
+) -> None:
+    """Where d_rel ≥ d_safe the reward must be eq. 4.15's, exactly."""
+    wrong = [i for i, g in enumerate(outside) if not np.isclose(g, base, rtol=1e-9, atol=1e-9)]
+    if not wrong:
+        return
+    i = wrong[0]
+    hint = Hint(
+        "keep MATLAB's reward and subtract a cost that is zero while the car keeps its "
+        "distance: the intrusion is max(0, d_safe − d_rel).",
+        fix="return acc_reward(e, u_prev) - w * max(0.0, d_safe - d_rel) ** 2  # w > 0",
+    )
+    if all(abs(g) < 1e-12 for g in outside) and abs(base) > 1e-9:
+        symptom = "returns only the cost: add it to eq. 4.15's reward, acc_reward(e, u_prev)"
+    elif wrong == [0]:  # only at d_rel == d_safe
+        symptom = "costs something at d_rel == d_safe: the car is inside only when d_rel < d_safe"
+    elif all(np.isclose(g, base) for g in inside):
+        symptom = (
+            "charges the wrong side: the cost belongs inside the safe distance "
+            "(d_rel < d_safe), not where the car keeps it"
+        )
+    else:
+        symptom = (
+            "changes the reward where the distance is kept: with d_rel ≥ d_safe it must "
+            "be eq. 4.15's, acc_reward(e, u_prev)"
+        )
+    c.fail(symptom, inputs=inputs[i], expected=base, got=outside[i], hint=hint)
+
+
+def _check_inside(c: Check, base: float, inside: list[float], inputs: list[dict]) -> None:
+    """Inside: lower than eq. 4.15, lower the deeper, and at 5 m at least 1 lower."""
+    if all(g > base for g in inside):
+        c.fail(
+            "rewards the intrusion: inside the safe distance the reward must be lower "
+            "than eq. 4.15's, not higher (check the sign of your cost)",
+            inputs=inputs[0],
+            expected=f"less than {base:.4g}",
+            got=inside[0],
+            hint="subtract the cost: acc_reward(e, u_prev) − (something > 0 inside).",
+        )
+    for i, g in enumerate(inside):
+        if not g < base:
+            c.fail(
+                f"costs nothing {_DEPTHS[i]:g} m inside the safe distance: every intrusion "
+                "(d_rel < d_safe) must lower the reward",
+                inputs=inputs[i],
+                expected=f"less than {base:.4g}",
+                got=g,
+                hint="make the cost positive whenever d_safe − d_rel > 0, e.g. "
+                "w·max(0, d_safe − d_rel)² with w > 0.",
+            )
+    for i in range(1, len(inside)):
+        if not inside[i] < inside[i - 1]:
+            same = np.isclose(inside[i], inside[i - 1])
+            c.fail(
+                (
+                    "costs the same at every depth: a deeper intrusion must cost more"
+                    if same
+                    else "costs less for a deeper intrusion"
+                ),
+                inputs=inputs[i],
+                expected=f"less than {inside[i - 1]:.4g} (your value {_DEPTHS[i - 1]:g} m inside)",
+                got=inside[i],
+                hint="let the cost grow with the depth d_safe − d_rel (linearly or "
+                "quadratically), not be a fixed amount for being inside.",
+            )
+    cost_5m = base - inside[_DEPTHS.index(5.0)]
+    if cost_5m < _WEAKEST_AT_5M - 1e-9:
+        c.fail(
+            f"is too weak: a 5 m intrusion costs only {cost_5m:.3g} per sample, less than "
+            "the bonus of 1 that tracking earns, so tailgating still pays",
+            inputs=inputs[_DEPTHS.index(5.0)],
+            expected=f"at most {base - _WEAKEST_AT_5M:.4g}",
+            got=inside[_DEPTHS.index(5.0)],
+            hint="raise the weight: with w·depth², w ≥ 0.04 per m² makes 5 m cost ≥ 1.",
+        )

@@ -63,4 +63,32 @@ def run(args: argparse.Namespace) -> int:
     print(f"mean return: {result['return']:.2f}")
     if "return_80m" in result:
         print(f"return from the 80 m start: {result['return_80m']:.2f}")
+        _print_acc_yardsticks(task, result)
     return 0
+
+
+def _print_acc_yardsticks(task: tasks.Task, result: dict) -> None:
+    """Beside an ACC agent: the PI controller from the same starts, and the best feedback law
+    found for the agent's observation (``rlcourse.references.ACC_BEST_FEEDBACK_LAW``)."""
+    import gymnasium as gym
+
+    from rlcourse.baselines import AccPIController
+    from rlcourse.references import ACC_BEST_FEEDBACK_LAW
+    from rlcourse.training import evaluate
+
+    starts = result["reset_options"]
+    pi_env = gym.make(task.env_id)  # MATLAB's observation: the PI controller reads e and ∫e
+    pi = evaluate(AccPIController(), pi_env, episodes=len(starts), reset_options=starts)
+    pi_env.close()
+    beaten = sum(ours > theirs for ours, theirs in zip(result["returns"], pi, strict=True))
+    print(
+        f"PI controller (AccPIController) from the same starts: mean {sum(pi) / len(pi):.2f}; "
+        f"the agent beats it from {beaten} of {len(pi)} starts"
+    )
+    observation = task.env_kwargs.get("observation", "matlab")
+    law = ACC_BEST_FEEDBACK_LAW[observation]
+    seen = {"matlab": "MATLAB's observation", "radar": "the radar observation"}[observation]
+    print(
+        f"best feedback law found for {seen}: mean {law:+.1f} "
+        f"(the agent: {result['return'] - law:+.1f})"
+    )

@@ -31,6 +31,7 @@ __all__ = [
     "discrete_car",
     "CAR_STATES",
     "OBSERVATIONS",
+    "SafeDistanceReward",
 ]
 
 CAR_STATES = ("position", "velocity", "v_command")
@@ -312,3 +313,35 @@ class AdaptiveCruiseControlEnv(gym.Env[np.ndarray, np.ndarray]):
         gap = info["d_rel"] - info["d_safe"]  # m, d_rel − d_safe: < 0 in spacing control
         closing = info["v_lead"] - info["v_ego"]  # m/s, v_lead − v_ego: < 0 when closing in
         return np.array([*matlab, gap, closing], dtype=np.float32)
+
+
+class SafeDistanceReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """The ACC env with the reward ``reward_fn(e, u_prev, d_rel, d_safe)`` in place of its own.
+
+    ``AdaptiveCruiseControlEnv(reward_fn=...)`` takes a reward of (e, u_prev) only, as MATLAB's
+    does; a reward that asks for the safe distance needs the gap too. This wrapper computes it
+    from the step's info (e = v_ref − v_ego, the applied acceleration ``a_ego``, ``d_rel``,
+    ``d_safe``, all of the state after the step) and keeps the env's own reward in
+    ``info["matlab_reward"]``::
+
+        env = SafeDistanceReward(gym.make(ACC_ID, observation="radar"), safe_distance_reward)
+    """
+
+    def __init__(
+        self, env: gym.Env, reward_fn: Callable[[float, float, float, float], float]
+    ) -> None:
+        if not callable(reward_fn):
+            raise TypeError(
+                f"reward_fn is a {type(reward_fn).__name__}: pass a function "
+                "reward_fn(e, u_prev, d_rel, d_safe) -> float"
+            )
+        gym.utils.RecordConstructorArgs.__init__(self, reward_fn=reward_fn)  # env.spec remakes it
+        gym.Wrapper.__init__(self, env)
+        self.reward_fn = reward_fn
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info["matlab_reward"] = reward
+        e = info["v_ref"] - info["v_ego"]  # the error the env's reward used
+        shaped = float(self.reward_fn(e, info["a_ego"], info["d_rel"], info["d_safe"]))
+        return obs, shaped, terminated, truncated, info

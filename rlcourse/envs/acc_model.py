@@ -16,12 +16,14 @@ __all__ = [
     "reference_velocity",
     "acc_reward",
     "acc_is_done",
+    "safe_distance_reward",
 ]
 
 T_GAP = 1.4  # s, time gap
 D_DEFAULT = 10.0  # m, standstill spacing
 V_SET = 30.0  # m/s, driver-set speed
 ERROR_BONUS_THRESHOLD = 0.25  # (m/s)², M_t = 1 when e² ≤ this
+SAFE_DISTANCE_WEIGHT = 0.1  # per m² and sample: w in safe_distance_reward
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,3 +83,14 @@ def acc_reward(e: float, u_prev: float) -> float:
 def acc_is_done(v_ego: float, d_rel: float) -> bool:
     """The episode ends when the ego car goes backwards (v_ego < 0) or hits the lead (d_rel < 0)."""
     return bool(v_ego < 0.0 or d_rel < 0.0)
+
+
+def safe_distance_reward(e: float, u_prev: float, d_rel: float, d_safe: float) -> float:
+    """MATLAB's reward plus a cost for driving inside the safe distance (not in the lecture).
+
+    r = −(0.1·e² + u_{t−1}²) + M − w·max(0, d_safe − d_rel)², w = 0.1 per m²: unchanged while
+    the car keeps its distance, lower inside it, and the lower the deeper (a 5 m intrusion
+    costs 2.5 per sample, more than the bonus M = 1 that tracking can earn).
+    """
+    intrusion = max(0.0, d_safe - d_rel)  # m inside the safe distance, 0 outside
+    return acc_reward(e, u_prev) - SAFE_DISTANCE_WEIGHT * intrusion**2

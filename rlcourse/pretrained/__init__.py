@@ -16,7 +16,7 @@ from typing import Any
 
 __all__ = ["NAMES", "load", "path", "manifest"]
 
-NAMES: tuple[str, ...] = ("pendulum-dqn", "pendulum-ddpg", "acc-ddpg")
+NAMES: tuple[str, ...] = ("pendulum-dqn", "pendulum-ddpg", "acc-ddpg", "acc-ddpg-radar")
 """The shipped agents; each name is also the task it was trained on."""
 
 _HERE = Path(__file__).resolve().parent

@@ -235,12 +235,73 @@ def done_not(v_ego, d_rel):
     return not (v_ego < 0 or d_rel < 0)
 
 
+# --------------------------------------------------------------------------- safe-distance reward
+
+
+def _matlab(e, u_prev):
+    return -(0.1 * e**2 + u_prev**2) + (1.0 if e**2 <= 0.25 else 0.0)
+
+
+def sdr_ok(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) - 0.1 * max(0.0, d_safe - d_rel) ** 2
+
+
+def sdr_ok_linear(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) - 0.5 * max(0.0, d_safe - d_rel)
+
+
+def sdr_ok_numpy(e, u_prev, d_rel, d_safe):
+    return float(_matlab(e, u_prev) - 0.2 * np.square(np.maximum(d_safe - d_rel, 0.0)))
+
+
+def sdr_ok_branch(e, u_prev, d_rel, d_safe):
+    r = _matlab(e, u_prev)
+    if d_rel < d_safe:
+        r -= 0.5 + 0.1 * (d_safe - d_rel) ** 2  # a step for entering, and more the deeper
+    return r
+
+
+def sdr_sign(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) + 0.1 * max(0.0, d_safe - d_rel) ** 2
+
+
+def sdr_no_clamp(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) - 0.1 * (d_safe - d_rel) ** 2
+
+
+def sdr_wrong_side(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) - 0.1 * max(0.0, d_rel - d_safe) ** 2
+
+
+def sdr_only_cost(e, u_prev, d_rel, d_safe):
+    return -0.1 * max(0.0, d_safe - d_rel) ** 2
+
+
+def sdr_constant(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) - (2.0 if d_rel < d_safe else 0.0)
+
+
+def sdr_weak(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) - 0.01 * max(0.0, d_safe - d_rel) ** 2
+
+
+def sdr_boundary(e, u_prev, d_rel, d_safe):
+    return (
+        _matlab(e, u_prev) - (0.5 if d_rel <= d_safe else 0.0) - 0.1 * max(0, d_safe - d_rel) ** 2
+    )
+
+
+def sdr_dead_zone(e, u_prev, d_rel, d_safe):
+    return _matlab(e, u_prev) - 0.2 * max(0.0, d_safe - d_rel - 1.0) ** 2
+
+
 CORRECT = {
     "car_transfer_function": [tf_ok, tf_ok_symbolic, tf_ok_series, tf_ok_monic, tf_ok_ss],
     "safe_distance": [sd_ok, sd_ok_numpy, sd_ok_kw],
     "reference_velocity": [rv_ok, rv_ok_numpy, rv_ok_ge],
     "acc_reward": [ar_ok, ar_ok_abs, ar_ok_numpy],
     "acc_is_done": [done_ok, done_ok_numpy, done_ok_any],
+    "safe_distance_reward": [sdr_ok, sdr_ok_linear, sdr_ok_numpy, sdr_ok_branch],
 }
 
 WRONG = {
@@ -288,6 +349,16 @@ WRONG = {
         (done_only_d, "ignores v_ego < 0"),
         (done_int, "expected True or False"),
         (done_not, "returns the opposite"),
+    ],
+    "safe_distance_reward": [
+        (sdr_sign, "rewards the intrusion"),
+        (sdr_no_clamp, "changes the reward where the distance is kept"),
+        (sdr_wrong_side, "charges the wrong side"),
+        (sdr_only_cost, "returns only the cost"),
+        (sdr_constant, "costs the same at every depth"),
+        (sdr_weak, "is too weak"),
+        (sdr_boundary, "costs something at d_rel == d_safe"),
+        (sdr_dead_zone, "costs nothing 0.5 m inside"),
     ],
 }
 
