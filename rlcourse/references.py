@@ -38,7 +38,7 @@ ACC_POLICY_SEARCH_MEAN = 18.0
 """ACC: mean over the seven starts of the best feedback law of the agent's observation found by
 direct search, no learning (``python -m benchmarks.policy_search_acc``)."""
 
-ACC_BEST_FEEDBACK_LAW: dict[str, float] = {"matlab": 25.7, "radar": 37.1}
+ACC_BEST_FEEDBACK_LAW: dict[str, float] = {"matlab": 30.3, "radar": 49.6}
 """ACC, for each ``observation`` of the env ("matlab": [e, ∫e, v_ego]; "radar": with
 d_rel − d_safe and v_lead − v_ego): the mean over the seven starts of the best feedback law
 found, the cross-entropy search's best network improved by policy gradients through the car

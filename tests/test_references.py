@@ -200,8 +200,8 @@ def test_nothing_cites_a_file_outside_the_repository():
 
 # (text the README's ACC summary quotes, where the value comes from)
 README_QUOTES = [
-    ("+25.7", lambda: references.ACC_BEST_FEEDBACK_LAW["matlab"]),
-    ("+37.1", lambda: references.ACC_BEST_FEEDBACK_LAW["radar"]),
+    ("+30.3", lambda: references.ACC_BEST_FEEDBACK_LAW["matlab"]),
+    ("+49.6", lambda: references.ACC_BEST_FEEDBACK_LAW["radar"]),
     ("-15.5", lambda: pretrained.manifest("acc-ddpg")["evaluation"]["return"]),
     ("-38.8", lambda: pretrained.manifest("acc-ddpg-radar")["evaluation"]["return"]),
 ]

@@ -184,3 +184,31 @@ def test_05_the_safe_distance_reward_keeps_the_distance_and_costs_return():
         AccPIController(), env, episodes=7, reset_options=[{"x0_lead": x} for x in starts]
     )
     assert any(r < p for r, p in zip(b["returns"], pi, strict=True))
+
+
+def test_05_both_observations_over_three_seeds_and_their_feedback_laws():
+    from rlcourse import pretrained
+    from rlcourse.references import ACC_BEST_FEEDBACK_LAW
+
+    exp = _load("acc-observations")
+    matlab, radar = exp.variants
+    assert exp.seeds == [0, 1, 2]
+    assert exp.settings["tasks"] == {matlab: "acc-ddpg", radar: "acc-ddpg-radar"}
+    assert all(h.episodes == 150 for label in exp.variants for h in exp.histories[label])
+    # "the radar agents' median is higher, but the two ranges overlap"
+    assert exp.median(radar) > exp.median(matlab)
+    assert _overlap(exp.final(radar), exp.final(matlab))
+    # "Every one of the six agents ends more than 10 below the best feedback law of its
+    # observation ... and the radar's allows more"
+    assert max(exp.final(matlab)) < ACC_BEST_FEEDBACK_LAW["matlab"] - 10
+    assert max(exp.final(radar)) < ACC_BEST_FEEDBACK_LAW["radar"] - 10
+    assert ACC_BEST_FEEDBACK_LAW["radar"] > ACC_BEST_FEEDBACK_LAW["matlab"]
+    # "the shipped agent of MATLAB's observation ... scores above all three of its reruns here"
+    assert pretrained.manifest("acc-ddpg")["evaluation"]["return"] > max(exp.final(matlab))
+    # the radar rerun of seed 0 is the shipped radar agent (same machine, same command)
+    shipped = pretrained.manifest("acc-ddpg-radar")["evaluation"]["returns"]
+    assert exp.settings["per_start"][radar][0]["returns"] == pytest.approx(shipped, abs=0.01)
+    # 5.8: "the table above shows both driving inside d_safe for tens of seconds"
+    for name in ("acc-ddpg", "acc-ddpg-radar"):
+        inside = tasks.get(name).evaluate(pretrained.load(name))["time_inside_s"]
+        assert min(inside) > 10.0 and sum(inside) > 100.0
