@@ -551,9 +551,9 @@ def _check_outside(
         return
     i = wrong[0]
     hint = Hint(
-        "keep MATLAB's reward and subtract a cost that is zero while the car keeps its "
-        "distance: the intrusion is max(0, d_safe − d_rel).",
-        fix="return acc_reward(e, u_prev) - w * max(0.0, d_safe - d_rel) ** 2  # w > 0",
+        "keep eq. 4.15's reward (the notebook's reward_fn) and subtract a cost that is zero "
+        "while the car keeps its distance: the intrusion is max(0, d_safe − d_rel).",
+        fix="return reward_fn(e, u_prev) - w * max(0.0, d_safe - d_rel) ** 2  # w > 0",
     )
     if all(abs(g) < 1e-12 for g in outside) and abs(base) > 1e-9:
         symptom = "returns only the cost: add it to eq. 4.15's reward, acc_reward(e, u_prev)"
