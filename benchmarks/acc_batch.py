@@ -20,12 +20,13 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-import rlcourse  # noqa: F401  (registers the environments)
-from rlcourse.envs.acc import discrete_car
+from benchmarks.acc_problem import HORIZON, car_matrices
+from rlcourse.acc_metrics import INTRUSION_KEYS, intrusion
+from rlcourse.training import simulate
 
 _ENV = gym.make("rlcourse/AdaptiveCruiseControl-v0").unwrapped
-HORIZON = 600
-# input scalings, as in the "acc" and "acc-radar" presets: every input about ±1
+_A_D, _B_D, _ = (torch.as_tensor(m, dtype=torch.float64) for m in car_matrices())  # env's ZOH car
+# the networks' own input scalings (every input about ±1); the stored weights depend on them
 OBS_OFFSET = {"matlab": (0.0, 0.0, 25.0), "radar": (0.0, 0.0, 25.0, 0.0, 0.0)}
 OBS_SCALE = {"matlab": (0.2, 0.02, 0.2), "radar": (0.2, 0.02, 0.2, 1 / 50, 1 / 5)}
 
@@ -72,9 +73,7 @@ def rollout(
 
     With ``smooth = (τ_b, τ_d)`` the bonus and the mode switch are sigmoids and a collision or
     reversing costs 100·(depth)² per step: a differentiable stand-in for the return."""
-    car = discrete_car(_ENV.ts, _ENV.car)
-    a_d = torch.tensor(np.asarray(car.A), dtype=torch.float64)
-    b_d = torch.tensor(np.asarray(car.B)[:, 0], dtype=torch.float64)
+    a_d, b_d = _A_D, _B_D
     shape = (len(theta), len(starts))
     ego = torch.zeros((*shape, 3), dtype=torch.float64)  # (position, velocity, commanded velocity)
     ego[..., 0], ego[..., 1:] = _ENV.x0_ego, _ENV.v0_ego
@@ -139,21 +138,14 @@ class NetworkPolicy:
 
 
 def resimulate(net: TanhNetwork, theta: np.ndarray, starts: tuple[float, ...]) -> dict:
-    """The network's return and intrusion from each start, simulated in the env itself."""
-    from rlcourse.acc_metrics import intrusion
-    from rlcourse.training import simulate
-
+    """The network's return and intrusion (``acc_metrics.intrusion``) from each start,
+    simulated in the env itself."""
     env = gym.make("rlcourse/AdaptiveCruiseControl-v0", observation=net.observation)
-    returns, inside, deepest = [], [], []
-    for x in starts:
-        trajectory = simulate(NetworkPolicy(net, theta), env, options={"x0_lead": x})
-        metrics = intrusion(trajectory)
-        returns.append(trajectory.total_reward)
-        inside.append(metrics["time_inside_s"])
-        deepest.append(metrics["max_intrusion_m"])
+    runs = [simulate(NetworkPolicy(net, theta), env, options={"x0_lead": x}) for x in starts]
+    measured = [intrusion(run) for run in runs]
+    returns = [run.total_reward for run in runs]
     return {
         "returns": returns,
         "mean": float(np.mean(returns)),
-        "time_inside_s": inside,
-        "max_intrusion_m": deepest,
+        **{key: [m[key] for m in measured] for key in INTRUSION_KEYS},
     }

@@ -21,12 +21,13 @@ import argparse
 import time
 
 from rlcourse import experiments, tasks
+from rlcourse.acc_metrics import INTRUSION_KEYS
 from rlcourse.config import use_single_thread
 
 NAME = "acc-observations"
 VARIANTS = {"matlab": "acc-ddpg", "radar": "acc-ddpg-radar"}  # observation -> task
 LABELS = {"matlab": "MATLAB's observation", "radar": "radar observation"}
-PER_START = ("returns", "time_inside_s", "max_intrusion_m")
+PER_START = ("returns", *INTRUSION_KEYS)  # the lists Task.evaluate gives, one per start
 COMMAND = (
     "OMP_NUM_THREADS=1 python -m benchmarks.experiment_acc_observations --variants matlab "
     "--out /tmp/m.json && OMP_NUM_THREADS=1 python -m benchmarks.experiment_acc_observations "
@@ -36,6 +37,7 @@ COMMAND = (
 
 
 def run(observations: list[str], seeds: list[int], out: str | None) -> experiments.Experiment:
+    # filled while the runs go; experiments.run copies the settings after the last run
     per_start: dict[str, list[dict]] = {}
     cpu: dict[str, float] = {}
 
@@ -45,30 +47,29 @@ def run(observations: list[str], seeds: list[int], out: str | None) -> experimen
         start = time.process_time()
         history = task.train(agent, task.options(quick=False), seed=seed, progress=False)
         result = task.evaluate(agent)
+        seconds = time.process_time() - start
         label = LABELS[_observation(name)]
         per_start.setdefault(label, []).append({key: result[key] for key in PER_START})
-        cpu[label] = cpu.get(label, 0.0) + time.process_time() - start
+        cpu[label] = round(cpu.get(label, 0.0) + seconds, 1)
         print(f"{name} seed {seed}: mean {result['return']:+.1f} over the 7 starts "
-              f"({time.process_time() - start:.0f} CPU s)", flush=True)  # fmt: skip
+              f"({seconds:.0f} CPU s)", flush=True)  # fmt: skip
         return history, result["return"]
 
-    exp = experiments.run(
+    return experiments.run(
         NAME,
         {LABELS[o]: VARIANTS[o] for o in observations},
         train,
         seeds=seeds,
         description="the ACC DDPG agent trained on MATLAB's and on the radar observation",
         command=COMMAND,
-        settings={"tasks": {LABELS[o]: VARIANTS[o] for o in observations}},
+        settings={
+            "tasks": {LABELS[o]: VARIANTS[o] for o in observations},
+            "per_start": per_start,
+            "cpu_seconds": cpu,
+            "lead_starts": list(tasks.ACC_LEAD_STARTS),
+        },
         out=out,
     )
-    exp.settings.update(
-        per_start=per_start,
-        cpu_seconds={k: round(v, 1) for k, v in cpu.items()},
-        lead_starts=list(tasks.ACC_LEAD_STARTS),
-    )
-    experiments.save(exp, out)
-    return exp
 
 
 def _observation(task_name: str) -> str:

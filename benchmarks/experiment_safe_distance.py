@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from rlcourse import experiments, histories, tasks
+from rlcourse.acc_metrics import INTRUSION_KEYS
 from rlcourse.checkpoint import load as load_agent
 from rlcourse.config import use_single_thread
 from rlcourse.envs.acc import SafeDistanceReward
@@ -35,7 +36,7 @@ NAME = "acc-safe-distance"
 TASK = "acc-ddpg-radar"
 MATLAB = "MATLAB's reward"
 SAFE = "MATLAB's reward − w·max(0, d_safe − d_rel)²"
-PER_START = ("returns", "time_inside_s", "max_intrusion_m")
+PER_START = ("returns", *INTRUSION_KEYS)  # the lists Task.evaluate gives, one per start
 
 
 def main() -> None:
