@@ -41,7 +41,9 @@ from rlcourse.training import simulate
 
 # The plant exactly as the env integrates it (read from the env, so the two stay in step).
 _ENV = gym.make("rlcourse/PendulumSwingUp-v0").unwrapped
-G = _ENV.g  # θ̈ = G·sin θ + u (eq. 4.11 with m = l = 1, c = I = 0)
+G = _ENV.params.g  # θ̈ = G·sin θ + u: eq. 4.11 with m = l = 1, c = I = 0 (MATLAB's plant)
+if (_ENV.params.m, _ENV.params.l, _ENV.params.c, _ENV.params.inertia) != (1.0, 1.0, 0.0, 0.0):
+    raise RuntimeError(f"the adjoint below assumes m = l = 1, c = I = 0, not {_ENV.params}")
 DT, SUBSTEPS, HORIZON = _ENV.dt, _ENV.substeps, 400
 U_MAX = _ENV.max_torque
 # Where the LQR feedback fades in (rad). Wider gates saturate the torque during the catch and
