@@ -254,17 +254,19 @@ def results_table(
         ref_steps, ref_cpu, ref_time, _ = medians[reference_algo]
         lines += [
             "",
-            f"| ratio {reference_algo} / SB3 (medians) | env steps | CPU time | wall time |",
+            f"| ratio {reference_algo} / the others (medians) | env steps | CPU time | wall time |",
             "|---|---|---|---|",
         ]
         for algo in algos:
             if algo == reference_algo:
                 continue
             steps, cpu, seconds, _ = medians[algo]
+            names = (reference_algo, algo)
             lines.append(
-                f"| {reference_algo} / {algo} | {_ratio(ref_steps, steps, caps.get(algo))} "
-                f"| {_ratio(ref_cpu, cpu, totals.get(algo, (None, None))[0])} "
-                f"| {_ratio(ref_time, seconds, totals.get(algo, (None, None))[1])} |"
+                f"| {reference_algo} / {algo} "
+                f"| {_ratio(ref_steps, steps, caps.get(algo), *names)} "
+                f"| {_ratio(ref_cpu, cpu, totals.get(algo, (None, None))[0], *names)} "
+                f"| {_ratio(ref_time, seconds, totals.get(algo, (None, None))[1], *names)} |"
             )
     refs = []
     if optimum is not None:
@@ -276,14 +278,20 @@ def results_table(
     return "\n".join(lines)
 
 
-def _ratio(ours: float | None, theirs: float | None, their_spent: float | None) -> str:
-    """ours/theirs; when SB3 never met the rule, an upper bound from what it spent."""
+def _ratio(
+    ours: float | None,
+    theirs: float | None,
+    their_spent: float | None,
+    reference: str = "rlcourse",
+    other: str = "SB3",
+) -> str:
+    """ours/theirs; when the other never met the rule, an upper bound from what it spent."""
     if ours is None:
-        return "rlcourse did not meet the rule"
+        return f"{reference} did not meet the rule"
     if theirs is None:
         if their_spent:
-            return f"< {ours / their_spent:.2f} (SB3 did not meet the rule)"
-        return "SB3 did not meet the rule"
+            return f"< {ours / their_spent:.2f} ({other} did not meet the rule)"
+        return f"{other} did not meet the rule"
     return f"{ours / theirs:.2f}"
 
 

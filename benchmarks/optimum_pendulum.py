@@ -110,9 +110,11 @@ def _step(theta: float, omega: float, u: float) -> tuple[float, float, np.ndarra
 
 
 def episode_return(
-    v: np.ndarray, with_gradient: bool = True, angle: float = GATE_ANGLE
+    v: np.ndarray, with_gradient: bool = True, angle: float = GATE_ANGLE, gamma: float = 1.0
 ) -> tuple[float, np.ndarray]:
-    """Return of the sequence ``v`` (shape (400,)) from hanging, and d(return)/dv."""
+    """Return Σ_t γ^t·r_t of the sequence ``v`` (shape (400,)) from hanging, and its gradient
+    d/dv. γ = 1 (the default) is the episode return every agent is judged by; γ < 1 is what a
+    learner with that discount factor maximises."""
     theta, omega = math.pi, 0.0
     total = 0.0
     saved = []
@@ -120,7 +122,7 @@ def episode_return(
         u, du_dv, du_dth, du_dw = _control(float(v[t]), theta, omega, angle)
         theta, omega, jac = _step(theta, omega, u)
         theta_w = _wrap(theta)
-        total -= theta_w**2 + 0.1 * omega**2 + 0.001 * u**2  # eq. 4.12 on the new state
+        total -= gamma**t * (theta_w**2 + 0.1 * omega**2 + 0.001 * u**2)  # eq. 4.12, new state
         if with_gradient:
             saved.append((u, du_dv, du_dth, du_dw, theta_w, omega, jac))
     grad = np.zeros(len(v))
@@ -129,10 +131,11 @@ def episode_return(
     mu = np.zeros(2)  # d(rewards from step t on)/d(state at step t+1 start)
     for t in range(len(v) - 1, -1, -1):
         u, du_dv, du_dth, du_dw, theta_w, omega, jac = saved[t]
-        c = mu + np.array([-2.0 * theta_w, -0.2 * omega])  # ∂r_t/∂s_{t+1} + future
-        gamma = float(c @ jac[:, 2]) - 0.002 * u  # total derivative with respect to u_t
-        grad[t] = gamma * du_dv
-        mu = c @ jac[:, :2] + gamma * np.array([du_dth, du_dw])
+        weight = gamma**t
+        c = mu + weight * np.array([-2.0 * theta_w, -0.2 * omega])  # ∂r_t/∂s_{t+1} + future
+        d_u = float(c @ jac[:, 2]) - weight * 0.002 * u  # total derivative with respect to u_t
+        grad[t] = d_u * du_dv
+        mu = c @ jac[:, :2] + d_u * np.array([du_dth, du_dw])
     return total, grad
 
 
@@ -188,11 +191,11 @@ class PendulumOptimum:
 
 
 def _lbfgs(
-    v0: np.ndarray, maxiter: int, angle: float = GATE_ANGLE
+    v0: np.ndarray, maxiter: int, angle: float = GATE_ANGLE, gamma: float = 1.0
 ) -> tuple[np.ndarray, float, int]:
-    """Maximise the return from ``v0`` with L-BFGS-B inside the torque bounds."""
+    """Maximise the (γ-discounted) return from ``v0`` with L-BFGS-B inside the torque bounds."""
     result = minimize(
-        lambda v: tuple(-x for x in episode_return(v, True, angle)),
+        lambda v: tuple(-x for x in episode_return(v, True, angle, gamma)),
         v0,
         jac=True,
         method="L-BFGS-B",
@@ -221,6 +224,7 @@ def optimise(
     hop_size: float = 0.08,
     maxiter: int = 400,
     seed: int = 0,
+    gamma: float = 1.0,
 ) -> PendulumOptimum:
     """Multi-start L-BFGS-B, then basin hopping from the best; re-simulate it with the env.
 
@@ -236,14 +240,14 @@ def optimise(
     best_v, best_value = None, -math.inf
     for gain in gains:
         v0 = controller_guess(gain)
-        v, value, nit = _lbfgs(v0, maxiter)
+        v, value, nit = _lbfgs(v0, maxiter, GATE_ANGLE, gamma)
         log.append({"start": f"energy gain {gain}", "optimised": value, "iterations": nit})
         print(f"  start: energy gain {gain:4}: {value:.2f} ({nit} iterations)", flush=True)
         if value > best_value:
             best_v, best_value = v, value
     angle = GATE_ANGLE
     for new_angle in angles:  # continuation: the same trajectory, the feedback gate moved
-        v, value, nit = _lbfgs(regate(best_v, angle, new_angle), maxiter, new_angle)
+        v, value, nit = _lbfgs(regate(best_v, angle, new_angle), maxiter, new_angle, gamma)
         log.append({"start": f"gate {new_angle}", "optimised": value, "iterations": nit})
         print(f"  gate {new_angle} rad: {value:.2f} (best {max(value, best_value):.2f})")
         if value > best_value:
@@ -252,7 +256,7 @@ def optimise(
     for hop in range(hops):
         noise = np.convolve(rng.standard_normal(HORIZON + window), np.ones(window) / window**0.5)
         v0 = np.clip(best_v + hop_size * noise[window : window + HORIZON], -U_MAX, U_MAX)
-        v, value, nit = _lbfgs(v0, maxiter, angle)
+        v, value, nit = _lbfgs(v0, maxiter, angle, gamma)
         log.append({"start": f"hop {hop}", "optimised": value, "iterations": nit})
         print(f"  hop {hop:2}: {value:.2f} (best {max(value, best_value):.2f})", flush=True)
         if value > best_value:
@@ -275,14 +279,71 @@ def optimise(
     )
 
 
+def _discounted(rewards: np.ndarray, gamma: float) -> float:
+    return float(np.sum(gamma ** np.arange(len(rewards)) * np.asarray(rewards)))
+
+
+def discounted_comparison(gamma: float, result: PendulumOptimum) -> dict:
+    """Is the discount factor what keeps a learner from the optimum? Compare, under Σγ^t·r_t,
+    the best sequence found for that γ with the stored undiscounted optimum (its torques
+    replayed in the env): if the optimum also scores higher discounted, a learner maximising
+    the γ-discounted return is pulled towards it, and γ is not the obstacle."""
+    env = gym.make("rlcourse/PendulumSwingUp-v0")
+    stored = json.loads(OPTIMUM_FILE.read_text())["pendulum"]
+    replay = simulate(_Replay(stored["actions"]), env, seed=0)
+    found = simulate(_Replay(result.actions), env, seed=0)
+    return {
+        "gamma": gamma,
+        "found_discounted": _discounted(found.rewards, gamma),
+        "found_return": found.total_reward,
+        "optimum_discounted": _discounted(replay.rewards, gamma),
+        "optimum_return": replay.total_reward,
+        "seconds": result.seconds,
+        "command": f"python -m benchmarks.optimum_pendulum --gamma {gamma}",
+        "actions": result.actions,
+    }
+
+
+class _Replay:
+    """A recorded torque sequence as an open-loop policy (the plant is deterministic)."""
+
+    def __init__(self, actions: list[float]) -> None:
+        self.actions, self.t = actions, 0
+
+    def begin_episode(self) -> None:
+        self.t = 0
+
+    def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
+        self.t += 1
+        return np.array([self.actions[min(self.t - 1, len(self.actions) - 1)]], dtype=np.float32)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Swing-up optimum by trajectory optimisation")
     parser.add_argument("--hops", type=int, default=0, help="basin-hopping rounds")
     parser.add_argument(
         "--gains", type=float, nargs="+", default=None, help="energy gains of the starts"
     )
+    parser.add_argument(
+        "--gamma",
+        type=float,
+        default=1.0,
+        help="optimise Σγ^t·r_t instead (a learner's objective) and compare it with the stored "
+        "optimum under that γ; stored in pendulum_discounted under the value of γ",
+    )
     args = parser.parse_args(argv)
-    result = optimise(hops=args.hops, **({"gains": tuple(args.gains)} if args.gains else {}))
+    gains = {"gains": tuple(args.gains)} if args.gains else {}
+    result = optimise(hops=args.hops, gamma=args.gamma, **gains)
+    if args.gamma < 1.0:
+        entry = discounted_comparison(args.gamma, result)
+        stored = json.loads(OPTIMUM_FILE.read_text()).get("pendulum_discounted", {})
+        update_optimum_file("pendulum_discounted", {**stored, str(args.gamma): entry})
+        print(
+            f"γ = {args.gamma}: best sequence found scores {entry['found_discounted']:.2f} "
+            f"discounted, {entry['found_return']:.2f} undiscounted; the stored optimum scores "
+            f"{entry['optimum_discounted']:.2f} discounted ({entry['optimum_return']:.2f})"
+        )
+        return 0
     classical = simulate(EnergyLQRController(), gym.make("rlcourse/PendulumSwingUp-v0"))
     entry = {
         "return": result.return_env,

@@ -74,6 +74,30 @@ ZOO_DQN_ACROBOT: dict[str, Any] = {
 }
 
 
+# One or two fields of the tuned preset changed (label -> overrides); "" is the preset itself.
+DDPG_VARIANTS: dict[str, dict[str, Any]] = {
+    "": {},
+    ", γ = 0.995": {"gamma": 0.995},
+    ", τ = 0.01": {"tau": 0.01},
+    ", reward scale 0.1": {"reward_scale": 0.1},
+    ", noise floor σ = 0.3": {"noise_std_min": 0.3},
+    ", critic step 3e-3": {"critic_learning_rate": 3e-3},
+    ", 3 updates per step": {"gradient_steps": 3},
+    ", 64-64 nets, 3 updates per step": {
+        "actor_hidden": (64, 64),
+        "critic_hidden": (64, 64),
+        "gradient_steps": 3,
+    },
+}
+DQN_VARIANTS: dict[str, dict[str, Any]] = {
+    "": {},
+    ", γ = 0.995": {"gamma": 0.995},
+    ", τ = 0.005": {"tau": 0.005},
+    ", ε floor 0.05": {"epsilon_min": 0.05},
+    ", 4 mini-batches per step": {"gradient_steps": 4},
+}
+
+
 @dataclass(frozen=True)
 class Learner:
     """One algorithm of a comparison: how to build it and its env-step cap."""
@@ -82,6 +106,11 @@ class Learner:
     cap: int
     kind: str  # "rlcourse-ddpg", "rlcourse-dqn", or an SB3 class name
     settings: dict[str, Any] = field(default_factory=dict)
+    """SB3: the model's keyword arguments. rlcourse: {"preset": name}, and optionally
+    {"overrides": {field: value}} to change fields of that preset (a variant)."""
+
+    def overrides(self) -> dict[str, Any]:
+        return dict(self.settings.get("overrides", {}))
 
 
 @dataclass(frozen=True)
@@ -113,6 +142,38 @@ COMPARISONS: dict[str, Comparison] = {
         (
             Learner("rlcourse DQN", 100_000, "rlcourse-dqn", {"preset": "pendulum"}),
             Learner("SB3 DQN", 100_000, "DQN", ZOO_DQN_ACROBOT),
+        ),
+        ylim=(-4500.0, -500.0),
+    ),
+    # Variants of the swing-up presets, each a field or two changed, under the same rule: do
+    # any of them end closer to the optimum at no more steps? (RESULTS.md, "Swing-up variants")
+    "pendulum-ddpg-variants": Comparison(
+        PENDULUM_ID,
+        StopRule(-740.0, 5),
+        400,
+        tuple(
+            Learner(
+                f"rlcourse DDPG{label}",
+                60_000,
+                "rlcourse-ddpg",
+                {"preset": "pendulum", "overrides": o},
+            )
+            for label, o in DDPG_VARIANTS.items()
+        ),
+        ylim=(-4500.0, -500.0),
+    ),
+    "pendulum-dqn-variants": Comparison(
+        PENDULUM_DISCRETE_ID,
+        StopRule(-1100.0, 5),
+        400,
+        tuple(
+            Learner(
+                f"rlcourse DQN{label}",
+                100_000,
+                "rlcourse-dqn",
+                {"preset": "pendulum", "overrides": o},
+            )
+            for label, o in DQN_VARIANTS.items()
         ),
         ylim=(-4500.0, -500.0),
     ),
@@ -207,12 +268,12 @@ def run_rlcourse(learner: Learner, comparison: Comparison, seed: int) -> RunReco
     if learner.kind == "rlcourse-ddpg":
         from rlcourse.agents.ddpg import DDPG_PRESETS, DDPGAgent
 
-        config = DDPG_PRESETS[learner.settings["preset"]]
+        config = replace(DDPG_PRESETS[learner.settings["preset"]], **learner.overrides())
         agent = DDPGAgent(env.observation_space, env.action_space, config, seed=seed)
     else:
         from rlcourse.agents.dqn import DQN_PRESETS, DQNAgent
 
-        config = DQN_PRESETS[learner.settings["preset"]]
+        config = replace(DQN_PRESETS[learner.settings["preset"]], **learner.overrides())
         agent = DQNAgent(env.observation_space, env.action_space, config, seed=seed)
     rule = comparison.rule
     options = TrainingOptions(

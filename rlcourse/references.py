@@ -9,6 +9,7 @@ from __future__ import annotations
 
 __all__ = [
     "PENDULUM_BEST_KNOWN",
+    "PENDULUM_DISCOUNTED",
     "ACC_BEST_KNOWN",
     "ACC_BEST_KNOWN_MEAN",
     "ACC_POLICY_SEARCH_MEAN",
@@ -18,6 +19,17 @@ __all__ = [
 PENDULUM_BEST_KNOWN = -680.2
 """Swing-up from hanging, 400 samples: the best torque sequence found by trajectory optimisation
 (``python -m benchmarks.optimum_pendulum``). A lower bound on the optimum, not the optimum."""
+
+PENDULUM_DISCOUNTED: dict[float, dict[str, float]] = {
+    0.99: {"best_known": -459.6, "best_for_gamma": -464.6, "best_for_gamma_return": -712.1},
+    0.995: {"best_known": -554.1, "best_for_gamma": -566.2, "best_for_gamma_return": -706.7},
+}
+"""Swing-up, γ -> the discounted return Σ γ^t·r_t from hanging of two swing-ups: the best known
+one ("best_known", the sequence of ``PENDULUM_BEST_KNOWN``) and the best the same optimiser
+finds, from the same starting guesses, when it maximises the discounted return itself
+("best_for_gamma"; its undiscounted return is "best_for_gamma_return"), by
+``python -m benchmarks.optimum_pendulum --gamma 0.99`` (and ``0.995``). Under γ the best known
+one stays ahead, by a percent or two; undiscounted, by some tens."""
 
 ACC_BEST_KNOWN: dict[float, float] = {
     41.0: 364.8,

@@ -36,3 +36,36 @@ def test_pendulum_optimiser_model_steps_like_the_env():
         env.step(np.array([u]))
         inner = env.unwrapped
         assert (theta, omega) == pytest.approx((inner.theta, inner.theta_dot), abs=1e-9)
+
+
+@pytest.mark.parametrize("gamma", [1.0, 0.99])
+def test_pendulum_optimiser_gradient_matches_finite_differences(gamma):
+    from benchmarks import optimum_pendulum as op
+
+    v = np.random.default_rng(1).uniform(-1.5, 1.5, 60)  # inside the bounds: clip is smooth
+    _, grad = op.episode_return(v, True, op.GATE_ANGLE, gamma)
+    for t in (0, 17, 59):
+        step = np.zeros_like(v)
+        step[t] = 1e-6
+        up, _ = op.episode_return(v + step, False, op.GATE_ANGLE, gamma)
+        down, _ = op.episode_return(v - step, False, op.GATE_ANGLE, gamma)
+        assert grad[t] == pytest.approx((up - down) / 2e-6, rel=1e-4, abs=1e-6)
+
+
+def test_discounting_weights_late_rewards_less():
+    from benchmarks import optimum_pendulum as op
+
+    v = np.zeros(100)  # hanging still: every reward is -π²
+    undiscounted, _ = op.episode_return(v, False)
+    discounted, _ = op.episode_return(v, False, op.GATE_ANGLE, 0.99)
+    assert undiscounted == pytest.approx(-100 * np.pi**2)
+    assert discounted == pytest.approx(-(np.pi**2) * (1 - 0.99**100) / (1 - 0.99))
+
+
+def test_swingup_plateau_records_a_greedy_return_per_episode():
+    from benchmarks import swingup_plateau
+
+    record = swingup_plateau.run("dqn", 0, 2)
+    assert len(record["greedy_returns"]) == 2
+    assert record["best"] == max(record["greedy_returns"])
+    assert record["plateau"] == float(np.median(record["greedy_returns"]))

@@ -63,6 +63,20 @@ def test_pendulum_best_known_is_the_benchmark_optimum():
     assert len(entry["actions"]) == 400 and np.max(np.abs(entry["actions"])) <= 2.0
 
 
+def test_pendulum_discounted_values_are_the_benchmark_runs():
+    runs = OPTIMUM["pendulum_discounted"]
+    assert set(references.PENDULUM_DISCOUNTED) == {float(g) for g in runs}
+    for gamma, values in references.PENDULUM_DISCOUNTED.items():
+        entry = runs[str(gamma)]
+        assert entry["command"] == f"python -m benchmarks.optimum_pendulum --gamma {gamma}"
+        assert values == {
+            "best_known": round(entry["optimum_discounted"], 1),
+            "best_for_gamma": round(entry["found_discounted"], 1),
+            "best_for_gamma_return": round(entry["found_return"], 1),
+        }
+        assert round(entry["optimum_return"], 1) == references.PENDULUM_BEST_KNOWN
+
+
 def test_acc_best_known_are_the_benchmark_optima():
     starts = {s["x0_lead"]: s for s in OPTIMUM["acc"]["starts"]}
     assert tuple(references.ACC_BEST_KNOWN) == tasks.ACC_LEAD_STARTS == tuple(starts)
