@@ -145,38 +145,6 @@ COMPARISONS: dict[str, Comparison] = {
         ),
         ylim=(-4500.0, -500.0),
     ),
-    # Variants of the swing-up presets, each a field or two changed, under the same rule: do
-    # any of them end closer to the optimum at no more steps? (RESULTS.md, "Swing-up variants")
-    "pendulum-ddpg-variants": Comparison(
-        PENDULUM_ID,
-        StopRule(-740.0, 5),
-        400,
-        tuple(
-            Learner(
-                f"rlcourse DDPG{label}",
-                60_000,
-                "rlcourse-ddpg",
-                {"preset": "pendulum", "overrides": o},
-            )
-            for label, o in DDPG_VARIANTS.items()
-        ),
-        ylim=(-4500.0, -500.0),
-    ),
-    "pendulum-dqn-variants": Comparison(
-        PENDULUM_DISCRETE_ID,
-        StopRule(-1100.0, 5),
-        400,
-        tuple(
-            Learner(
-                f"rlcourse DQN{label}",
-                100_000,
-                "rlcourse-dqn",
-                {"preset": "pendulum", "overrides": o},
-            )
-            for label, o in DQN_VARIANTS.items()
-        ),
-        ylim=(-4500.0, -500.0),
-    ),
     "acc-ddpg": Comparison(
         ACC_ID,
         StopRule(260.0, 1),
@@ -190,6 +158,24 @@ COMPARISONS: dict[str, Comparison] = {
         ylim=(-3000.0, 500.0),
     ),
 }
+
+
+def _variants_of(task: str, variants: dict[str, dict[str, Any]]) -> Comparison:
+    """``task``'s comparison with its rlcourse learner once per variant (label -> overrides of
+    its preset) in place of all the learners: same rule, cap and evaluation."""
+    base = COMPARISONS[task]
+    first = base.learners[0]
+    learners = tuple(
+        replace(first, name=f"{first.name}{label}", settings={**first.settings, "overrides": o})
+        for label, o in variants.items()
+    )
+    return replace(base, learners=learners)
+
+
+# Do any of these end closer to the optimum at no more steps? (RESULTS.md, "Swing-up: how
+# close to −680.2?")
+COMPARISONS["pendulum-ddpg-variants"] = _variants_of("pendulum-ddpg", DDPG_VARIANTS)
+COMPARISONS["pendulum-dqn-variants"] = _variants_of("pendulum-dqn", DQN_VARIANTS)
 
 
 class _SB3Policy:

@@ -7,6 +7,7 @@ from the hanging start (the evaluation every agent is judged by) and records its
 
     OMP_NUM_THREADS=1 python -m benchmarks.swingup_plateau            # both presets, seeds 0 1
     OMP_NUM_THREADS=1 python -m benchmarks.swingup_plateau --algos ddpg --seeds 2 --episodes 30
+    OMP_NUM_THREADS=1 python -m benchmarks.swingup_plateau --algos ddpg --seeds 0 --gamma 0.998
 
 It writes ``benchmarks/results/swingup-plateau.json`` (runs already there are kept unless
 ``--rerun``) and prints, per run, the best greedy return and the median of the last ten.
@@ -16,6 +17,7 @@ About 110 CPU s per DDPG run and 50 per DQN run of 50 episodes, torch on one thr
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import time
@@ -44,9 +46,12 @@ LAST = 10
 """The plateau is the median greedy return of the last this many episodes."""
 
 
-def run(algo: str, seed: int, episodes: int) -> dict:
-    """Train the tuned preset ``episodes`` episodes of 400 steps, a greedy episode after each."""
+def run(algo: str, seed: int, episodes: int, gamma: float | None = None) -> dict:
+    """Train the tuned preset ``episodes`` episodes of 400 steps, a greedy episode after each;
+    ``gamma`` replaces the preset's discount factor (None: the preset's, 0.99)."""
     env_id, agent_class, config = LEARNERS[algo]
+    if gamma is not None:
+        config = dataclasses.replace(config, gamma=gamma)
     env = gym.make(env_id)
     agent = agent_class(env.observation_space, env.action_space, config, seed=seed)
     options = TrainingOptions(
@@ -63,6 +68,7 @@ def run(algo: str, seed: int, episodes: int) -> dict:
         "algo": algo,
         "seed": seed,
         "episodes": episodes,
+        "gamma": config.gamma,
         "greedy_returns": greedy,
         "best": max(greedy),
         "plateau": statistics.median(greedy[-LAST:]),
@@ -70,11 +76,16 @@ def run(algo: str, seed: int, episodes: int) -> dict:
     }
 
 
+def _key(record: dict) -> tuple:
+    return (record["algo"], record["seed"], record["episodes"], record["gamma"])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algos", nargs="+", choices=sorted(LEARNERS), default=sorted(LEARNERS))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--gamma", type=float, default=None, help="instead of the preset's γ")
     parser.add_argument("--rerun", action="store_true", help="redo runs already in the file")
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
@@ -82,18 +93,18 @@ def main(argv: list[str] | None = None) -> int:
     data = json.loads(args.out.read_text()) if args.out.exists() else {"runs": []}
     for algo in args.algos:
         for seed in args.seeds:
-            key = (algo, seed, args.episodes)
-            done = [r for r in data["runs"] if (r["algo"], r["seed"], r["episodes"]) == key]
+            gamma = args.gamma if args.gamma is not None else LEARNERS[algo][2].gamma
+            key = (algo, seed, args.episodes, gamma)
+            done = [r for r in data["runs"] if _key(r) == key]
             if done and not args.rerun:
                 continue
-            record = run(algo, seed, args.episodes)
-            data["runs"] = [
-                r for r in data["runs"] if (r["algo"], r["seed"], r["episodes"]) != key
-            ] + [record]
+            record = run(algo, seed, args.episodes, args.gamma)
+            data["runs"] = [r for r in data["runs"] if _key(r) != key] + [record]
             data["machine"] = machine()
             args.out.write_text(json.dumps(data, indent=1))
             print(
-                f"{algo} seed {seed}, {args.episodes} episodes ({record['cpu_s']:.0f} CPU s): "
+                f"{algo} seed {seed}, γ = {gamma}, {args.episodes} episodes "
+                f"({record['cpu_s']:.0f} CPU s): "
                 f"best greedy {record['best']:.1f}, median of the last {LAST} "
                 f"{record['plateau']:.1f} (best known {PENDULUM_BEST_KNOWN})",
                 flush=True,

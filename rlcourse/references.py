@@ -23,13 +23,15 @@ PENDULUM_BEST_KNOWN = -680.2
 PENDULUM_DISCOUNTED: dict[float, dict[str, float]] = {
     0.99: {"best_known": -459.6, "best_for_gamma": -464.6, "best_for_gamma_return": -712.1},
     0.995: {"best_known": -554.1, "best_for_gamma": -566.2, "best_for_gamma_return": -706.7},
+    0.998: {"best_known": -625.3, "best_for_gamma": -627.5, "best_for_gamma_return": -683.2},
 }
 """Swing-up, γ -> the discounted return Σ γ^t·r_t from hanging of two swing-ups: the best known
 one ("best_known", the sequence of ``PENDULUM_BEST_KNOWN``) and the best the same optimiser
 finds, from the same starting guesses, when it maximises the discounted return itself
 ("best_for_gamma"; its undiscounted return is "best_for_gamma_return"), by
-``python -m benchmarks.optimum_pendulum --gamma 0.99`` (and ``0.995``). Under γ the best known
-one stays ahead, by a percent or two; undiscounted, by some tens."""
+``python -m benchmarks.optimum_pendulum --gamma 0.99`` (and ``0.995``, ``0.998``). Under γ the
+best known one stays ahead, by a percent or two; undiscounted, by some tens for 0.99 and 0.995,
+while under 0.998 the optimiser's own choice is a swing-up of the same kind as the best."""
 
 ACC_BEST_KNOWN: dict[float, float] = {
     41.0: 364.8,

@@ -69,3 +69,32 @@ def test_swingup_plateau_records_a_greedy_return_per_episode():
     assert len(record["greedy_returns"]) == 2
     assert record["best"] == max(record["greedy_returns"])
     assert record["plateau"] == float(np.median(record["greedy_returns"]))
+
+
+@pytest.mark.parametrize("task", ["pendulum-ddpg", "pendulum-dqn"])
+def test_variant_comparisons_change_only_their_presets_fields(task):
+    import dataclasses
+
+    from benchmarks.sb3_compare import COMPARISONS
+    from rlcourse.agents.ddpg import DDPG_PRESETS
+    from rlcourse.agents.dqn import DQN_PRESETS
+
+    base, variants = COMPARISONS[task], COMPARISONS[f"{task}-variants"]
+    assert (variants.env_id, variants.rule, variants.episode_steps) == (
+        base.env_id,
+        base.rule,
+        base.episode_steps,
+    )
+    presets = DDPG_PRESETS if task.endswith("ddpg") else DQN_PRESETS
+    first = base.learners[0]
+    assert variants.learners[0].name == first.name and not variants.learners[0].overrides()
+    for learner in variants.learners:
+        assert (learner.kind, learner.cap) == (first.kind, first.cap)
+        preset = presets[learner.settings["preset"]]
+        config = dataclasses.replace(preset, **learner.overrides())  # a typo'd field raises
+        changed = {f.name for f in dataclasses.fields(preset)} - {
+            f.name
+            for f in dataclasses.fields(preset)
+            if getattr(config, f.name) == getattr(preset, f.name)
+        }
+        assert changed == set(learner.overrides()), learner.name

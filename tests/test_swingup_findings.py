@@ -36,10 +36,9 @@ def _median(runs: list[dict], key: str) -> float:
     return statistics.median(r[key] for r in runs)
 
 
-def _plateau(algo: str, seed: int) -> dict:
-    (run,) = [
-        r for r in _load("swingup-plateau.json")["runs"] if (r["algo"], r["seed"]) == (algo, seed)
-    ]
+def _plateau(algo: str, seed: int, gamma: float = 0.99) -> dict:
+    runs = _load("swingup-plateau.json")["runs"]
+    (run,) = [r for r in runs if (r["algo"], r["seed"], r["gamma"]) == (algo, seed, gamma)]
     return run
 
 
@@ -74,6 +73,11 @@ QUOTES = {
     "γ 0.995 optimum": lambda: _discounted("0.995")["optimum_discounted"],
     "γ 0.995 found": lambda: _discounted("0.995")["found_discounted"],
     "γ 0.995 found, undiscounted": lambda: _discounted("0.995")["found_return"],
+    "γ 0.998 optimum": lambda: _discounted("0.998")["optimum_discounted"],
+    "γ 0.998 found": lambda: _discounted("0.998")["found_discounted"],
+    "γ 0.998 found, undiscounted": lambda: _discounted("0.998")["found_return"],
+    "DDPG γ 0.998 plateau": lambda: _plateau("ddpg", 0, 0.998)["plateau"],
+    "DDPG γ 0.998 best": lambda: _plateau("ddpg", 0, 0.998)["best"],
     "γ 0.99 difference": lambda: (
         _discounted("0.99")["optimum_discounted"] - _discounted("0.99")["found_discounted"]
     ),
@@ -112,7 +116,7 @@ def test_no_plateau_came_within_two_percent():
 
 
 def test_the_optimum_is_also_best_discounted():
-    for gamma in ("0.99", "0.995"):
+    for gamma in ("0.99", "0.995", "0.998"):
         entry = _discounted(gamma)
         assert entry["optimum_discounted"] > entry["found_discounted"]
         assert entry["optimum_return"] == pytest.approx(_load("optimum.json")["pendulum"]["return"])
