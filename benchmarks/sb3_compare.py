@@ -5,6 +5,8 @@ One command per comparison (3 seeds in one run, torch on one thread for every le
     nice -n 15 python -m benchmarks.sb3_compare pendulum-ddpg   # DDPG vs SB3 SAC, TD3, DDPG
     nice -n 15 python -m benchmarks.sb3_compare pendulum-dqn    # DQN vs SB3 DQN (discrete)
     nice -n 15 python -m benchmarks.sb3_compare acc-ddpg        # DDPG vs SB3 SAC, TD3 (ACC)
+    nice -n 15 python -m benchmarks.sb3_compare pendulum-ddpg-variants   # the preset, varied
+    nice -n 15 python -m benchmarks.sb3_compare pendulum-dqn-variants
 
 Each run trains until the stop rule is met (MATLAB's: average of 5 episodes ≥ −740 for the
 continuous swing-up, ≥ −1100 for the discrete one; one episode ≥ 260 for ACC) or until the
