@@ -143,3 +143,9 @@ def test_the_sac_rerun_on_the_same_machine():
     assert f"steps ratio {steps['rlcourse DDPG'] / steps['SB3 SAC']:.2f}" in section
     machine = _load("amd-epyc/pendulum-ddpg.json")["machine"]["cpu"]
     assert machine == "AMD EPYC" and machine in section
+
+
+def test_the_dqn_preset_runs_lie_in_the_quoted_range():
+    finals = [r["final_return"] for r in _runs(DQN)["rlcourse DQN"]]
+    assert "stopped between -856 and -874" in _section()
+    assert all(-874 <= f <= -856 for f in finals), finals
