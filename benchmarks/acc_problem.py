@@ -125,18 +125,3 @@ class AccProblem:
 
 def _sigmoid(z: np.ndarray) -> np.ndarray:
     return 0.5 * (1.0 + np.tanh(0.5 * z))
-
-
-class SequencePolicy:
-    """A fixed action sequence as a policy (the step is counted by ``act``)."""
-
-    def __init__(self, u: np.ndarray) -> None:
-        self.u, self.t = np.asarray(u, dtype=np.float64), 0
-
-    def begin_episode(self) -> None:
-        self.t = 0
-
-    def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
-        a = self.u[min(self.t, len(self.u) - 1)]
-        self.t += 1
-        return np.array([a], dtype=np.float32)

@@ -67,6 +67,22 @@ def machine() -> dict[str, Any]:
 # -- evaluation ---------------------------------------------------------------------------
 
 
+class SequencePolicy:
+    """A fixed action sequence as an open-loop policy (the step is counted by ``act``); the
+    plants are deterministic, so replaying a recorded sequence replays its episode."""
+
+    def __init__(self, u: np.ndarray) -> None:
+        self.u, self.t = np.asarray(u, dtype=np.float64), 0
+
+    def begin_episode(self) -> None:
+        self.t = 0
+
+    def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
+        a = self.u[min(self.t, len(self.u) - 1)]
+        self.t += 1
+        return np.array([a], dtype=np.float32)
+
+
 def evaluation_return(policy: Any, env_id: str) -> float:
     """The deterministic evaluation return of ``policy`` (anything with ``act(obs, explore)``).
 

@@ -41,9 +41,8 @@ from benchmarks.acc_problem import (
     T_GAP,
     V_SET,
     AccProblem,
-    SequencePolicy,
 )
-from benchmarks.common import ACC_STARTS, OPTIMUM_FILE, update_optimum_file
+from benchmarks.common import ACC_STARTS, OPTIMUM_FILE, SequencePolicy, update_optimum_file
 from rlcourse.baselines import AccPIController
 from rlcourse.training import simulate
 

@@ -35,7 +35,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 import rlcourse  # noqa: F401  (registers the environments)
-from benchmarks.common import OPTIMUM_FILE, update_optimum_file
+from benchmarks.common import OPTIMUM_FILE, SequencePolicy, update_optimum_file
 from rlcourse.baselines import EnergyLQRController, pendulum_lqr_gain
 from rlcourse.training import simulate
 
@@ -284,14 +284,13 @@ def _discounted(rewards: np.ndarray, gamma: float) -> float:
 
 
 def discounted_comparison(gamma: float, result: PendulumOptimum) -> dict:
-    """Is the discount factor what keeps a learner from the optimum? Compare, under Σγ^t·r_t,
-    the best sequence found for that γ with the stored undiscounted optimum (its torques
-    replayed in the env): if the optimum also scores higher discounted, a learner maximising
-    the γ-discounted return is pulled towards it, and γ is not the obstacle."""
+    """What a learner with discount γ sees: the best sequence found for Σγ^t·r_t beside the
+    stored optimum (its torques replayed in the env), each scored discounted and undiscounted.
+    How far apart the two are under γ says how precisely a critic must rank them."""
     env = gym.make("rlcourse/PendulumSwingUp-v0")
     stored = json.loads(OPTIMUM_FILE.read_text())["pendulum"]
-    replay = simulate(_Replay(stored["actions"]), env, seed=0)
-    found = simulate(_Replay(result.actions), env, seed=0)
+    replay = simulate(SequencePolicy(stored["actions"]), env, seed=0)
+    found = simulate(SequencePolicy(result.actions), env, seed=0)
     return {
         "gamma": gamma,
         "found_discounted": _discounted(found.rewards, gamma),
@@ -302,20 +301,6 @@ def discounted_comparison(gamma: float, result: PendulumOptimum) -> dict:
         "command": f"python -m benchmarks.optimum_pendulum --gamma {gamma}",
         "actions": result.actions,
     }
-
-
-class _Replay:
-    """A recorded torque sequence as an open-loop policy (the plant is deterministic)."""
-
-    def __init__(self, actions: list[float]) -> None:
-        self.actions, self.t = actions, 0
-
-    def begin_episode(self) -> None:
-        self.t = 0
-
-    def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
-        self.t += 1
-        return np.array([self.actions[min(self.t - 1, len(self.actions) - 1)]], dtype=np.float32)
 
 
 def main(argv: list[str] | None = None) -> int:
