@@ -298,8 +298,8 @@ def _ratio(
     ours: float | None,
     theirs: float | None,
     their_spent: float | None,
-    reference: str = "rlcourse",
-    other: str = "SB3",
+    reference: str,
+    other: str,
 ) -> str:
     """ours/theirs; when the other never met the rule, an upper bound from what it spent."""
     if ours is None:

@@ -51,8 +51,16 @@ def _machine_lines() -> list[str]:
         return ["No results yet."]
     m = seen[0][1]
     threads = sorted({mm["torch_threads"] for n, mm in seen if n != OPTIMUM_FILE.name})
+    by_cpu: dict[str, list[str]] = {}
+    for name, mm in seen:
+        by_cpu.setdefault(mm["cpu"], []).append(name)
+    cpus = (
+        m["cpu"]
+        if len(by_cpu) == 1
+        else "; ".join(f"{cpu} ({', '.join(names)})" for cpu, names in by_cpu.items())
+    )
     lines = [
-        f"- CPU: {m['cpu']}, `nproc` = {m['nproc']}; Python {m['python']}, torch {m['torch']}, "
+        f"- CPU: {cpus}, `nproc` = {m['nproc']}; Python {m['python']}, torch {m['torch']}, "
         f"Stable-Baselines3 {m['stable_baselines3']}; torch threads in the learning runs: "
         f"{', '.join(map(str, threads))}.",
         "- The machine was shared with up to 8 engineers' jobs (1-minute load average 4–10 on "

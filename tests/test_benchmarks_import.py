@@ -98,3 +98,26 @@ def test_variant_comparisons_change_only_their_presets_fields(task):
             if getattr(config, f.name) == getattr(preset, f.name)
         }
         assert changed == set(learner.overrides()), learner.name
+
+
+def test_report_names_each_cpu_with_its_files(tmp_path, monkeypatch):
+    import json
+
+    from benchmarks import report
+
+    def machine(cpu):
+        return {
+            "cpu": cpu,
+            "nproc": 2,
+            "python": "3.11",
+            "torch": "2.13.0+cpu",
+            "stable_baselines3": "2.9.2",
+            "torch_threads": 1,
+            "load_average_at_start": 1.0,
+        }
+
+    monkeypatch.setattr(report, "RESULTS_DIR", tmp_path)
+    (tmp_path / "a.json").write_text(json.dumps({"machine": machine("Intel X")}))
+    assert report._machine_lines()[0].startswith("- CPU: Intel X, ")
+    (tmp_path / "b.json").write_text(json.dumps({"machine": machine("AMD Y")}))
+    assert report._machine_lines()[0].startswith("- CPU: Intel X (a.json); AMD Y (b.json), ")
