@@ -158,6 +158,74 @@ def _optimum_lines() -> list[str]:
     return lines
 
 
+def _acc_agent_lines() -> list[str]:
+    """The shipped ACC agents beside the best feedback laws: on held-out starts
+    (``acc_heldout``), and with other learners (``experiment_acc_learners``)."""
+    lines: list[str] = []
+    heldout = RESULTS_DIR / "acc-heldout.json"
+    if heldout.exists():
+        data = json.loads(heldout.read_text())
+        lines += [
+            f"### Held-out starts (`{data['command']}`)",
+            "",
+            "Mean return over each set of lead starts: the best feedback law of the observation "
+            "(chosen on the judged starts) and the shipped agent (trained on random ones).",
+            "",
+            "| observation | starts | best feedback law | shipped agent | gap |",
+            "|---|---|---|---|---|",
+        ]
+        for observation, means in data["means"].items():
+            for name, starts in data["starts"].items():
+                law, agent = means["law"][name], means["agent"][name]
+                lines.append(
+                    f"| {observation} | {name} ({len(starts)}) | {law:+.1f} | {agent:+.1f} "
+                    f"| {law - agent:.1f} |"
+                )
+        lines += [
+            "",
+            "Where the return goes, per episode over the judged starts "
+            "(r = −(0.1·e² + u²) + M summed term by term):",
+            "",
+            "| observation | policy | steps with the bonus (of 600) | Σ 0.1·e² | Σ u² |",
+            "|---|---|---|---|---|",
+        ]
+        for observation, means in data["means"].items():
+            for who, label in (("law", "best feedback law"), ("agent", "shipped agent")):
+                parts = means[who]["parts"]
+                lines.append(
+                    f"| {observation} | {label} | {parts['bonus_steps']:.1f} "
+                    f"| {parts['error_cost']:.1f} | {parts['effort_cost']:.1f} |"
+                )
+        lines.append("")
+    learners = RESULTS_DIR / "acc-learners.json"
+    if learners.exists():
+        runs = json.loads(learners.read_text())["runs"]
+        preset = {
+            (r["observation"], r["seed"]): r["mean"] for r in runs if r["variant"] == "preset"
+        }
+        lines += [
+            "### Other learners (`python -m benchmarks.experiment_acc_learners`)",
+            "",
+            "Mean return over the seven judged starts; each variant changes one thing in the "
+            "shipped task's training (150 episodes, keep-best), against the preset on the same "
+            "seed.",
+            "",
+            "| observation | variant | seed | mean | against the preset | CPU s |",
+            "|---|---|---|---|---|---|",
+        ]
+        sources = sorted({r["source"] for r in runs if "source" in r})
+        for r in sorted(runs, key=lambda r: (r["observation"], r["seed"])):
+            base = preset.get((r["observation"], r["seed"]))
+            change = "" if base is None or r["variant"] == "preset" else f"{r['mean'] - base:+.1f}"
+            mark = " " + "†" * (sources.index(r["source"]) + 1) if "source" in r else ""
+            lines.append(
+                f"| {r['observation']} | {r['variant']}{mark} | {r['seed']} | {r['mean']:+.1f} "
+                f"| {change} | {r['cpu_seconds']:.0f} |"
+            )
+        lines += ["", *(f"{'†' * (i + 1)} {text}." for i, text in enumerate(sources)), ""]
+    return lines
+
+
 class _Zero:
     def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
         return np.zeros(1, dtype=np.float32)
@@ -205,6 +273,9 @@ def main() -> int:
         "## Optimum and classical controllers",
         "",
         *_optimum_lines(),
+        "## ACC agents and the best feedback laws",
+        "",
+        *_acc_agent_lines(),
         "## Learning: rlcourse against Stable-Baselines3",
         "",
         *_comparison_lines(),
