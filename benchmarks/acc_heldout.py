@@ -22,7 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from benchmarks.acc_batch import NetworkPolicy, TanhNetwork
-from benchmarks.common import ACC_ID, OPTIMUM_FILE, RESULTS_DIR, machine
+from benchmarks.common import ACC_ID, OPTIMUM_FILE, RESULTS_DIR, machine, single_thread
 from rlcourse import pretrained, tasks
 from rlcourse.envs.acc_model import ERROR_BONUS_THRESHOLD
 from rlcourse.training import Trajectory, simulate
@@ -86,6 +86,7 @@ def measure() -> dict:
 
 
 def main() -> None:
+    single_thread()  # as in the learning runs, so the machine line holds for every file
     found = measure()
     for observation, means in found.items():
         for name in START_SETS:

@@ -171,8 +171,10 @@ def run(observation: str, variant: str, seed: int, episodes: int | None) -> dict
     }
 
 
-def save(runs: list[dict[str, Any]], out: Path) -> None:
-    out.write_text(json.dumps({"machine": machine(), "runs": runs}, indent=1) + "\n")
+def save(runs: list[dict[str, Any]], out: Path, machine_info: dict | None = None) -> None:
+    """Write ``runs`` with the machine they ran on (default: this process's)."""
+    info = machine_info or machine()
+    out.write_text(json.dumps({"machine": info, "runs": runs}, indent=1) + "\n")
     print(f"wrote {out}")
 
 
@@ -186,7 +188,9 @@ def main() -> None:
     parser.add_argument("--merge", nargs="+", type=Path, help="join these files into --out")
     args = parser.parse_args()
     if args.merge:
-        save([run for path in args.merge for run in json.loads(path.read_text())["runs"]], args.out)
+        files = [json.loads(path.read_text()) for path in args.merge]
+        ran_on = next((f["machine"] for f in files if f.get("machine")), None)  # not the merger's
+        save([run for f in files for run in f["runs"]], args.out, ran_on)
         return
     use_single_thread()
     runs = []
