@@ -16,16 +16,19 @@ seven lead starts with MATLAB's reward (``Task.evaluate``):
 - ``critic learning rate 3e-3``: a faster critic than the preset's 1e-3 (the swing-up's
   best variant, ``sb3_compare pendulum-ddpg-variants``).
 
-On one thread, one process per observation (about 9 CPU minutes per run here)::
+On one thread, one process per observation (7 to 9 CPU minutes per run here): every variant
+on seed 0, then the preset and the faster critic on seeds 1 and 2, then one file::
 
     OMP_NUM_THREADS=1 python -m benchmarks.experiment_acc_learners --observation matlab \
-        --out /tmp/m.json
-    OMP_NUM_THREADS=1 python -m benchmarks.experiment_acc_learners --observation radar \
-        --out /tmp/r.json
-    python -m benchmarks.experiment_acc_learners --merge /tmp/m.json /tmp/r.json
+        --out /tmp/m0.json
+    OMP_NUM_THREADS=1 python -m benchmarks.experiment_acc_learners --observation matlab \
+        --variants preset "critic learning rate 3e-3" --seeds 1 2 --out /tmp/m12.json
+    (the same two with --observation radar, to /tmp/r0.json and /tmp/r12.json)
+    python -m benchmarks.experiment_acc_learners --merge /tmp/m0.json /tmp/m12.json \
+        /tmp/r0.json /tmp/r12.json
 
-writes ``benchmarks/results/acc-learners.json`` (``--variants`` and ``--seeds`` choose runs,
-``--episodes`` shortens them for a smoke run).
+writes ``benchmarks/results/acc-learners.json`` (``--episodes`` shortens the runs for a smoke
+run; the merged file keeps the machine entry of the first file that has one).
 """
 
 from __future__ import annotations
