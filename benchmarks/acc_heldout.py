@@ -56,30 +56,27 @@ def reward_parts(trajectory: Trajectory) -> dict[str, float]:
     }
 
 
-def episodes(policy: Any, observation: str, starts: tuple[float, ...]) -> list[Trajectory]:
-    """One deterministic episode of ``policy`` from each lead start, in the env."""
+def episodes(policy: Any, observation: str, starts: tuple[float, ...]) -> dict[float, Trajectory]:
+    """One deterministic episode of ``policy`` from each lead start, in the env, by start."""
     env = gym.make(ACC_ID, observation=observation)
-    return [simulate(policy, env, options={"x0_lead": x}) for x in starts]
-
-
-def mean_return(policy: Any, observation: str, starts: tuple[float, ...]) -> float:
-    """Deterministic mean return of ``policy`` over the lead ``starts``, in the env."""
-    return float(np.mean([run.total_reward for run in episodes(policy, observation, starts)]))
+    return {x: simulate(policy, env, options={"x0_lead": x}) for x in starts}
 
 
 def measure() -> dict:
     """{observation: {"law" | "agent": {start set: mean return, "parts": {...}}}}; the parts
-    (``reward_parts``) are the means over the judged starts."""
+    (``reward_parts``) are the means over the judged starts. Every start is simulated once:
+    the judged and the validation starts are among all sixty."""
     found: dict = {}
     for observation in LAWS:
         policies = {"law": law(observation), "agent": pretrained.load(AGENTS[observation])}
         found[observation] = {}
         for who, policy in policies.items():
-            runs = {name: episodes(policy, observation, s) for name, s in START_SETS.items()}
+            runs = episodes(policy, observation, START_SETS["all"])
             means = {
-                name: float(np.mean([r.total_reward for r in rs])) for name, rs in runs.items()
+                name: float(np.mean([runs[x].total_reward for x in starts]))
+                for name, starts in START_SETS.items()
             }
-            parts = [reward_parts(r) for r in runs["judged"]]
+            parts = [reward_parts(runs[x]) for x in START_SETS["judged"]]
             means["parts"] = {key: float(np.mean([p[key] for p in parts])) for key in parts[0]}
             found[observation][who] = means
     return found

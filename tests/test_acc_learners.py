@@ -89,8 +89,9 @@ def test_heldout_comparison_reproduces_from_the_stored_laws(observation):
     means = HELDOUT["means"][observation]
     # on the judged starts the stored law is the reference the issue targets
     assert round(means["law"]["judged"], 1) == references.ACC_BEST_FEEDBACK_LAW[observation]
-    law = acc_heldout.law(observation)
-    again = acc_heldout.mean_return(law, observation, acc_heldout.START_SETS["validation"])
+    starts = acc_heldout.START_SETS["validation"]
+    runs = acc_heldout.episodes(acc_heldout.law(observation), observation, starts)
+    again = np.mean([runs[x].total_reward for x in starts])
     assert again == pytest.approx(means["law"]["validation"], abs=0.5)
     assert HELDOUT["starts"]["validation"] == list(tasks.ACC_VALIDATION_STARTS)
     assert HELDOUT["starts"]["all"] == [float(x) for x in range(41, 101)]
@@ -99,7 +100,7 @@ def test_heldout_comparison_reproduces_from_the_stored_laws(observation):
 def test_reward_parts_add_up_to_the_return():
     from benchmarks import acc_heldout
 
-    (run,) = acc_heldout.episodes(acc_heldout.law("matlab"), "matlab", (80.0,))
+    (run,) = acc_heldout.episodes(acc_heldout.law("matlab"), "matlab", (80.0,)).values()
     parts = acc_heldout.reward_parts(run)
     assert len(run) == 600 and not run.terminated
     total = parts["bonus_steps"] - parts["error_cost"] - parts["effort_cost"]
